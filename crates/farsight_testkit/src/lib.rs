@@ -1,0 +1,71 @@
+//! What tests need to stay honest and contained: DDS only inside a private network namespace, Python peers
+//! from the project's pinned venv, and the real data in `../shared/data` read in place.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The repository root (the folder holding the workspace Cargo.toml).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repository root")
+}
+
+/// A file or folder under `../shared/data`, or `None` (with a message saying what is skipped) when the
+/// shared data is not there, as on a machine without the project's shared folder.
+pub fn shared_data(relative: &str) -> Option<PathBuf> {
+    let path = repo_root().join("../shared/data").join(relative);
+    if path.exists() {
+        Some(path)
+    } else {
+        eprintln!("SKIP: {} is absent; this test reads real data from ../shared/data", path.display());
+        None
+    }
+}
+
+/// The ROS domain id of this test's private network namespace.
+///
+/// Panics (failing the test, never skipping it) when the process is not inside the namespace made by
+/// `tests/netns-run`: a DDS test run outside it would send discovery traffic onto the host's network.
+pub fn isolated_dds_domain() -> u16 {
+    let interfaces = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
+    let names: Vec<&str> = interfaces.lines().skip(2).filter_map(|l| l.split(':').next()).map(str::trim).collect();
+    assert!(
+        std::env::var("FARSIGHT_NETNS").as_deref() == Ok("isolated") && names == ["lo"],
+        "this test opens DDS and must run in its own network namespace: run it with `cargo xtask test` \
+         (or prefix the command with tests/netns-run); interfaces here: {names:?}"
+    );
+    let domain = std::env::var("ROS_DOMAIN_ID").expect("tests/netns-run sets ROS_DOMAIN_ID");
+    domain.parse().unwrap_or_else(|_| panic!("ROS_DOMAIN_ID={domain} is not a number"))
+}
+
+/// The Python interpreter of the project's venv (`FARSIGHT_PYTHON`, else `.venv/bin/python`).
+pub fn python() -> PathBuf {
+    let path = std::env::var_os("FARSIGHT_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join(".venv/bin/python"));
+    assert!(
+        path.exists(),
+        "{} is missing: `cargo xtask test` creates the venv with the pinned test peers",
+        path.display()
+    );
+    path
+}
+
+/// A Python peer script from `tests/peers/`, ready to run with the venv's interpreter.
+pub fn peer(script: &str) -> Command {
+    let mut command = Command::new(python());
+    command.arg(repo_root().join("tests/peers").join(script));
+    command
+}
+
+/// Runs a command to completion and panics with its stderr unless it succeeded.
+pub fn run_ok(command: &mut Command) -> Output {
+    let output = command.output().unwrap_or_else(|e| panic!("cannot start {command:?}: {e}"));
+    assert!(
+        output.status.success(),
+        "{command:?} failed ({}):\n{}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
