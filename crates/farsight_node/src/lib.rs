@@ -1,0 +1,333 @@
+//! The thin ROS shell every farsight node shares.
+//!
+//! A node's `main` is `farsight_node::run::<Params, _, _>("name", |shell| async move { ... })`: the shell
+//! parses the ROS command line (`--ros-args -p k:=v --params-file F -r from:=to -r __node:=n -r __ns:=/ns
+//! --log-level L`), loads and validates the typed parameters, joins the DDS domain of `ROS_DOMAIN_ID`
+//! (loopback only with `ROS_LOCALHOST_ONLY=1` or `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`), serves the
+//! parameters to `ros2 param`, publishes `/diagnostics`, and stops cleanly on SIGINT and SIGTERM.
+
+pub mod diagnostics;
+pub mod params;
+pub mod qos;
+
+use std::future::Future;
+use std::net::{IpAddr, Ipv4Addr};
+use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use farsight_msgs::{RosMessage, diagnostic_msgs::msg::DiagnosticArray, std_msgs::msg::Header};
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use tokio::sync::watch;
+
+pub use diagnostics::Diagnostics;
+pub use params::{Invalid, NodeParams, ParamError, ensure};
+
+/// Why a node could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum ShellError {
+    #[error("command line: {0}")]
+    Args(#[from] ros2args::Ros2ArgsError),
+    #[error("{0}")]
+    Params(#[from] ParamError),
+    #[error("ROS_DOMAIN_ID={0:?} is not a domain id (0..=232)")]
+    DomainId(String),
+    #[error("invalid ROS name `{name}`: {reason}")]
+    Name { name: String, reason: String },
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+fn dds(e: impl std::fmt::Debug) -> ShellError {
+    ShellError::Dds(format!("{e:?}"))
+}
+
+/// The ROS side of the command line, with the node's own arguments split off.
+#[derive(Debug, Clone)]
+pub struct RosArgs {
+    pub ros: ros2args::Ros2Args,
+    /// Everything outside `--ros-args ... --`, for the node's clap parser (argv[0] first).
+    pub user_args: Vec<String>,
+}
+
+impl RosArgs {
+    pub fn parse(argv: impl IntoIterator<Item = String>) -> Result<Self, ShellError> {
+        let argv: Vec<String> = argv.into_iter().collect();
+        let (ros, user_args) = ros2args::parse_ros2_args(&argv)?;
+        Ok(Self { ros, user_args })
+    }
+
+    /// The value of the last `-r __node:=` (or `__name`) / `-r __ns:=` rule.
+    fn special(&self, keys: &[&str]) -> Option<String> {
+        self.ros.remap_rules.iter().rev().find(|r| keys.contains(&r.from.as_str())).map(|r| r.to.clone())
+    }
+
+    pub fn node_name(&self, default: &str) -> String {
+        self.special(&["__node", "__name"]).unwrap_or_else(|| default.to_owned())
+    }
+
+    pub fn namespace(&self) -> String {
+        let ns = self.special(&["__ns"]).unwrap_or_else(|| "/".to_owned());
+        if ns.starts_with('/') { ns } else { format!("/{ns}") }
+    }
+
+    /// Topic remaps for this node, as (from, to) fully-qualified names.
+    fn remaps(&self, node: &str, namespace: &str) -> Vec<(String, String)> {
+        self.ros
+            .get_remap_rules_for_node(node)
+            .into_iter()
+            .filter(|r| !r.from.starts_with("__"))
+            .map(|r| (qualify(&r.from, namespace, node), qualify(&r.to, namespace, node)))
+            .collect()
+    }
+
+    /// `--log-level L` (or `--log-level <this node>:=L`), as a tracing level.
+    fn log_level(&self, node: &str) -> tracing::Level {
+        use ros2args::LogLevel as L;
+        let level = self
+            .ros
+            .log_levels
+            .iter()
+            .rev()
+            .find(|a| a.logger_name.as_deref().is_none_or(|n| n == node))
+            .map(|a| a.level);
+        match level {
+            Some(L::Debug) => tracing::Level::DEBUG,
+            Some(L::Warn) => tracing::Level::WARN,
+            Some(L::Error | L::Fatal) => tracing::Level::ERROR,
+            Some(L::Info) | None => tracing::Level::INFO,
+        }
+    }
+}
+
+/// A name made absolute the way rcl expands it: `~/x` under the node, `x` under the namespace.
+fn qualify(name: &str, namespace: &str, node: &str) -> String {
+    let ns = namespace.trim_end_matches('/');
+    if let Some(private) = name.strip_prefix("~/") {
+        format!("{ns}/{node}/{private}")
+    } else if name.starts_with('/') {
+        name.to_owned()
+    } else {
+        format!("{ns}/{name}")
+    }
+}
+
+/// A running node: its ros2-client `Node`, its parameters (updated when `ros2 param set` succeeds) and its
+/// diagnostics.
+pub struct Shell<P: NodeParams> {
+    pub node: Node,
+    /// The node's own command-line arguments (argv[0] first), for its clap parser.
+    pub user_args: Vec<String>,
+    pub params: watch::Receiver<P>,
+    pub diagnostics: Arc<Mutex<Diagnostics>>,
+    namespace: String,
+    name: String,
+    remaps: Vec<(String, String)>,
+    _context: Context,
+}
+
+/// UDP socket buffers large enough for multi-MiB FeatureMaps (the kernel caps them at net.core.rmem_max).
+const SOCKET_BUFFER_BYTES: usize = 64 * 1024 * 1024;
+
+fn domain_id() -> Result<u16, ShellError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => s.trim().parse().ok().filter(|d| *d <= 232).ok_or(ShellError::DomainId(s)),
+    }
+}
+
+/// Loopback only, as ROS 2 spells it (Humble's `ROS_LOCALHOST_ONLY`, Jazzy's discovery range).
+fn localhost_only() -> bool {
+    std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
+        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"))
+}
+
+impl<P: NodeParams> Shell<P> {
+    /// Parses arguments and parameters and joins the ROS graph. Must run inside a tokio runtime (it spawns
+    /// the ros2-client spinner and the diagnostics publisher).
+    pub fn start(default_name: &str, args: RosArgs) -> Result<Self, ShellError> {
+        let name = args.node_name(default_name);
+        let namespace = args.namespace();
+        let fqn = qualify(&name, &namespace, &name);
+        let (initial, table) = params::load::<P>(&fqn, &args.ros)?;
+
+        let mut builder = rustdds::DomainParticipantBuilder::new(domain_id()?)
+            .socket_receive_buffer_size(SOCKET_BUFFER_BYTES)
+            .socket_send_buffer_size(SOCKET_BUFFER_BYTES);
+        if localhost_only() {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let context = Context::from_domain_participant(builder.build().map_err(dds)?).map_err(dds)?;
+
+        let (params_tx, params) = watch::channel(initial);
+        let table = Arc::new(Mutex::new(table));
+        let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+        for (key, value) in table.lock().expect("parameter table").iter() {
+            options = options.declare_parameter(key, value.clone());
+        }
+        let node_fqn = fqn.clone();
+        let validator_table = table.clone();
+        options = options
+            .parameter_validator(Box::new(move |key, value| {
+                let mut candidate = validator_table.lock().expect("parameter table").clone();
+                candidate.set(&node_fqn, key, value.clone(), params::Source::Service).map_err(|e| e.to_string())?;
+                candidate.build::<P>().map(drop).map_err(|e| e.to_string())
+            }))
+            .parameter_set_action(Box::new(move |key, value| {
+                let mut table = table.lock().expect("parameter table");
+                table.set(&fqn, key, value.clone(), params::Source::Service).map_err(|e| e.to_string())?;
+                let updated = table.build::<P>().map_err(|e| e.to_string())?;
+                tracing::info!("parameter {key} set to {value:?}");
+                params_tx.send_replace(updated);
+                Ok(())
+            }));
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| ShellError::Name { name: name.clone(), reason: format!("{e:?}") })?;
+        let mut node = context.new_node(node_name, options).map_err(dds)?;
+        tokio::spawn(node.spinner().map_err(dds)?.spin());
+
+        let remaps = args.remaps(&name, &namespace);
+        let diagnostics = Arc::new(Mutex::new(Diagnostics::new(&node.fully_qualified_name())));
+        let mut shell = Self { node, user_args: args.user_args, params, diagnostics, namespace, name, remaps, _context: context };
+        shell.spawn_diagnostics()?;
+        Ok(shell)
+    }
+
+    /// The fully-qualified topic name after the namespace and `-r from:=to` remaps.
+    pub fn resolve(&self, topic: &str) -> String {
+        let qualified = qualify(topic, &self.namespace, &self.name);
+        self.remaps.iter().rev().find(|(from, _)| *from == qualified).map(|(_, to)| to.clone()).unwrap_or(qualified)
+    }
+
+    fn topic<T: RosMessage>(&self, topic: &str, qos: &QosProfile) -> Result<rustdds::Topic, ShellError> {
+        let resolved = self.resolve(topic);
+        let name = Name::parse(&resolved).map_err(|e| ShellError::Name { name: resolved.clone(), reason: format!("{e:?}") })?;
+        self.node.create_topic(&name, T::type_name(), qos).map_err(dds)
+    }
+
+    pub fn publisher<T: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<T>, ShellError> {
+        let topic = self.topic::<T>(topic, &qos)?;
+        self.node.create_publisher(&topic, Some(qos)).map_err(dds)
+    }
+
+    pub fn subscription<T: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<T>, ShellError> {
+        let topic = self.topic::<T>(topic, &qos)?;
+        self.node.create_subscription(&topic, Some(qos)).map_err(dds)
+    }
+
+    /// ROS time in nanoseconds: `/clock` when `use_sim_time` is true, else the system clock.
+    pub fn now_ns(&self) -> i64 {
+        self.node.time_now().to_nanos()
+    }
+
+    /// A header stamped now.
+    pub fn header(&self, frame_id: &str) -> Header {
+        let ns = self.now_ns();
+        Header {
+            stamp: farsight_msgs::builtin_interfaces::msg::Time { sec: ns.div_euclid(1_000_000_000) as i32, nanosec: ns.rem_euclid(1_000_000_000) as u32 },
+            frame_id: frame_id.to_owned(),
+        }
+    }
+
+    fn spawn_diagnostics(&mut self) -> Result<(), ShellError> {
+        let publisher: Publisher<DiagnosticArray> = self.publisher("/diagnostics", qos::default())?;
+        let diagnostics = self.diagnostics.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_secs(1));
+            loop {
+                tick.tick().await;
+                let now = system_now_ns();
+                let status = diagnostics.lock().expect("diagnostics").statuses(now);
+                let header = Header {
+                    stamp: farsight_msgs::builtin_interfaces::msg::Time { sec: now.div_euclid(1_000_000_000) as i32, nanosec: now.rem_euclid(1_000_000_000) as u32 },
+                    frame_id: String::new(),
+                };
+                if let Err(e) = publisher.async_publish(DiagnosticArray { header, status }).await {
+                    tracing::debug!("diagnostics not published: {e:?}");
+                }
+            }
+        });
+        Ok(())
+    }
+}
+
+/// Wall-clock time in nanoseconds. Input ages in `/diagnostics` are measured on it (time since a message
+/// was received), so they stay meaningful when the node runs on simulated time.
+pub fn system_now_ns() -> i64 {
+    ros2_client::ros_time::SystemTime::now().to_nanos()
+}
+
+/// Resolves when SIGINT or SIGTERM arrives.
+pub async fn shutdown_signal() {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler");
+    let mut int = signal(SignalKind::interrupt()).expect("SIGINT handler");
+    tokio::select! {
+        _ = term.recv() => tracing::info!("SIGTERM: shutting down"),
+        _ = int.recv() => tracing::info!("SIGINT: shutting down"),
+    }
+}
+
+fn init_logging(level: tracing::Level) {
+    // RustDDS warns on every datagram over 1500 B; those are normal for large messages.
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!("{level},rustdds=warn,rustdds::network::udp_sender=error"))
+    });
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+}
+
+/// The whole life of a node process: arguments, logging, parameters, the graph, then `body` until it ends
+/// or SIGINT/SIGTERM. Any error is printed as one line and the process exits with status 2.
+pub fn run<P, F, Fut>(default_name: &str, body: F) -> ExitCode
+where
+    P: NodeParams,
+    F: FnOnce(Shell<P>) -> Fut,
+    Fut: Future<Output = Result<(), Box<dyn std::error::Error + Send + Sync>>>,
+{
+    let outcome = (|| {
+        let args = RosArgs::parse(std::env::args())?;
+        init_logging(args.log_level(&args.node_name(default_name)));
+        let runtime = tokio::runtime::Runtime::new()?;
+        runtime.block_on(async {
+            let shell = Shell::<P>::start(default_name, args)?;
+            tokio::select! {
+                result = body(shell) => result,
+                _ = shutdown_signal() => Ok(()),
+            }
+        })
+    })();
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{default_name}: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(list: &[&str]) -> RosArgs {
+        RosArgs::parse(["node"].iter().chain(list).map(|s| s.to_string())).unwrap()
+    }
+
+    #[test]
+    fn node_name_namespace_and_remaps() {
+        let a = args(&["--rate", "5", "--ros-args", "-r", "__node:=talker", "-r", "__ns:=/demo", "-r", "features:=/radio/features", "-r", "~/out:=/x", "--log-level", "debug"]);
+        assert_eq!(a.user_args, ["node", "--rate", "5"]);
+        assert_eq!((a.node_name("default"), a.namespace()), ("talker".to_owned(), "/demo".to_owned()));
+        let remaps = a.remaps("talker", "/demo");
+        assert_eq!(remaps, [("/demo/features".to_owned(), "/radio/features".to_owned()), ("/demo/talker/out".to_owned(), "/x".to_owned())]);
+        assert_eq!(a.log_level("talker"), tracing::Level::DEBUG);
+    }
+
+    #[test]
+    fn qualify_like_rcl() {
+        assert_eq!(qualify("chatter", "/", "n"), "/chatter");
+        assert_eq!(qualify("chatter", "/ns", "n"), "/ns/chatter");
+        assert_eq!(qualify("~/state", "/ns", "n"), "/ns/n/state");
+        assert_eq!(qualify("/abs", "/ns", "n"), "/abs");
+    }
+}
