@@ -21,7 +21,7 @@ use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, QosProf
 use tokio::sync::watch;
 
 pub use diagnostics::Diagnostics;
-pub use params::{Invalid, NodeParams, ParamError, ensure};
+pub use params::{Invalid, NoParams, NodeParams, ParamError, ensure};
 
 /// Why a node could not start or had to stop.
 #[derive(Debug, thiserror::Error)]

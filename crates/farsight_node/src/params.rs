@@ -19,6 +19,16 @@ pub trait NodeParams: Serialize + DeserializeOwned + Default + Clone + Send + Sy
     fn validate(&self) -> Result<(), Invalid>;
 }
 
+/// The parameters of a node that has none of its own (only `use_sim_time`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct NoParams {}
+
+impl NodeParams for NoParams {
+    fn validate(&self) -> Result<(), Invalid> {
+        Ok(())
+    }
+}
+
 /// A value that [`NodeParams::validate`] rejects.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invalid {
