@@ -123,7 +123,7 @@ pub struct Shell<P: NodeParams> {
     namespace: String,
     name: String,
     remaps: Vec<(String, String)>,
-    _context: Context,
+    context: Context,
 }
 
 /// UDP socket buffers large enough for multi-MiB FeatureMaps (the kernel caps them at net.core.rmem_max).
@@ -178,7 +178,7 @@ impl<P: NodeParams> Shell<P> {
                 let mut table = table.lock().expect("parameter table");
                 table.set(&fqn, key, value.clone(), params::Source::Service).map_err(|e| e.to_string())?;
                 let updated = table.build::<P>().map_err(|e| e.to_string())?;
-                tracing::info!("parameter {key} set to {value:?}");
+                tracing::debug!("parameter {key} = {value:?}");
                 params_tx.send_replace(updated);
                 Ok(())
             }));
@@ -188,7 +188,7 @@ impl<P: NodeParams> Shell<P> {
 
         let remaps = args.remaps(&name, &namespace);
         let diagnostics = Arc::new(Mutex::new(Diagnostics::new(&node.fully_qualified_name())));
-        let mut shell = Self { node, user_args: args.user_args, params, diagnostics, namespace, name, remaps, _context: context };
+        let mut shell = Self { node, user_args: args.user_args, params, diagnostics, namespace, name, remaps, context };
         shell.spawn_diagnostics()?;
         Ok(shell)
     }
@@ -287,9 +287,13 @@ where
     let outcome = (|| {
         let args = RosArgs::parse(std::env::args())?;
         init_logging(args.log_level(&args.node_name(default_name)));
+        // The DDS participant must outlive the spawned tasks (spinner, diagnostics) that hold its readers
+        // and writers; they are dropped with the runtime, so this clone is declared before it.
+        let mut participant: Option<Context> = None;
         let runtime = tokio::runtime::Runtime::new()?;
         runtime.block_on(async {
             let shell = Shell::<P>::start(default_name, args)?;
+            participant = Some(shell.context.clone());
             tokio::select! {
                 result = body(shell) => result,
                 _ = shutdown_signal() => Ok(()),
