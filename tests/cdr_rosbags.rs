@@ -19,15 +19,29 @@ fn rosbags_decodes_and_reencodes_identically() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("python peer starts");
-    child.stdin.take().unwrap().write_all(request.to_string().as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(request.to_string().as_bytes())
+        .unwrap();
     let output = child.wait_with_output().unwrap();
-    assert!(output.status.success(), "cdr_check.py failed:\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "cdr_check.py failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let results: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(results.len(), samples.len());
     let mut problems = Vec::new();
     for (sample, result) in samples.iter().zip(&results) {
         if result["identical"] != true {
-            problems.push(format!("{}: rosbags re-encodes to other bytes\n  ours:    {}\n  rosbags: {}", sample.type_name, hex(&sample.cdr), result["reencoded"]));
+            problems.push(format!(
+                "{}: rosbags re-encodes to other bytes\n  ours:    {}\n  rosbags: {}",
+                sample.type_name,
+                hex(&sample.cdr),
+                result["reencoded"]
+            ));
         }
         if let Some(diff) = json_difference(&sample.json, &result["value"], &sample.type_name) {
             problems.push(diff);

@@ -18,7 +18,15 @@ fn small() -> HeadingScores {
         header: farsight_graph_tests::header("base_link", 99),
         angle_min: -1.5585245,
         angle_increment: 0.024543693,
-        scores: (0..128).map(|k| if k % 9 == 0 { f32::NAN } else { k as f32 * 0.01 }).collect(),
+        scores: (0..128)
+            .map(|k| {
+                if k % 9 == 0 {
+                    f32::NAN
+                } else {
+                    k as f32 * 0.01
+                }
+            })
+            .collect(),
     }
 }
 
@@ -29,7 +37,12 @@ fn shell(name: &str) -> Shell<NoParams> {
 
 fn schema_file<T: RosMessage>() -> tempfile::NamedTempFile {
     let mut file = tempfile::NamedTempFile::new().unwrap();
-    file.write_all(farsight_msgs::schema_text(&T::full_name()).unwrap().as_bytes()).unwrap();
+    file.write_all(
+        farsight_msgs::schema_text(&T::full_name())
+            .unwrap()
+            .as_bytes(),
+    )
+    .unwrap();
     file
 }
 
@@ -48,7 +61,9 @@ fn kill(mut child: Child) -> String {
 
 async fn rust_to_cyclone<T: RosMessage>(msg: T) {
     let mut shell = shell("rust_talker");
-    let publisher = shell.publisher::<T>("/proof/topic", qos::default()).unwrap();
+    let publisher = shell
+        .publisher::<T>("/proof/topic", qos::default())
+        .unwrap();
     let schema = schema_file::<T>();
     let mut child = farsight_testkit::peer("dds_peer.py")
         .args(["sub", &T::full_name(), "/proof/topic"])
@@ -61,23 +76,40 @@ async fn rust_to_cyclone<T: RosMessage>(msg: T) {
     let start = Instant::now();
     // Volatile QoS: keep publishing until the Cyclone reader has matched and taken one sample.
     while child.try_wait().unwrap().is_none() {
-        assert!(start.elapsed() < TIMEOUT + Duration::from_secs(5), "peer hung: {}", kill(child));
+        assert!(
+            start.elapsed() < TIMEOUT + Duration::from_secs(5),
+            "peer hung: {}",
+            kill(child)
+        );
         publisher.async_publish(msg.clone()).await.unwrap();
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     let output = child.wait_with_output().unwrap();
-    assert!(output.status.success(), "Cyclone peer failed: {}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "Cyclone peer failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let got: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let ours = to_cdr(&msg).unwrap();
     let theirs_len = got["cdr_len"].as_u64().unwrap() as usize;
-    assert!(theirs_len >= ours.len() && theirs_len - ours.len() < 4, "Cyclone re-serialised {theirs_len} B, we sent {} B", ours.len());
+    assert!(
+        theirs_len >= ours.len() && theirs_len - ours.len() < 4,
+        "Cyclone re-serialised {theirs_len} B, we sent {} B",
+        ours.len()
+    );
     assert_eq!(
         got["cdr_sha256"].as_str().unwrap(),
         hex(&Sha256::digest(padded(&ours, theirs_len))),
         "Cyclone decoded other values: {}",
         got["summary"]
     );
-    println!("{} ({} B) received by Cyclone after {:?}", T::full_name(), ours.len(), start.elapsed());
+    println!(
+        "{} ({} B) received by Cyclone after {:?}",
+        T::full_name(),
+        ours.len(),
+        start.elapsed()
+    );
 }
 
 /// Our CDR padded the way Cyclone pads (zeros up to a multiple of 4, counted in the options byte).
@@ -90,7 +122,9 @@ fn padded(cdr: &[u8], len: usize) -> Vec<u8> {
 
 async fn cyclone_to_rust<T: RosMessage>(msg: T) {
     let mut shell = shell("rust_listener");
-    let subscription = shell.subscription::<T>("/proof/topic", qos::default()).unwrap();
+    let subscription = shell
+        .subscription::<T>("/proof/topic", qos::default())
+        .unwrap();
     let schema = schema_file::<T>();
     let mut cdr = tempfile::NamedTempFile::new().unwrap();
     cdr.write_all(&to_cdr(&msg).unwrap()).unwrap();
@@ -105,9 +139,20 @@ async fn cyclone_to_rust<T: RosMessage>(msg: T) {
     let start = Instant::now();
     let received = tokio::time::timeout(TIMEOUT, subscription.async_take()).await;
     let stderr = kill(child);
-    let (got, _info) = received.unwrap_or_else(|_| panic!("nothing from Cyclone within {TIMEOUT:?}: {stderr}")).unwrap();
-    assert_eq!(unpadded(&to_cdr(&got).unwrap()), unpadded(&to_cdr(&msg).unwrap()), "{} arrived changed", T::full_name());
-    println!("{} received from Cyclone after {:?}", T::full_name(), start.elapsed());
+    let (got, _info) = received
+        .unwrap_or_else(|_| panic!("nothing from Cyclone within {TIMEOUT:?}: {stderr}"))
+        .unwrap();
+    assert_eq!(
+        unpadded(&to_cdr(&got).unwrap()),
+        unpadded(&to_cdr(&msg).unwrap()),
+        "{} arrived changed",
+        T::full_name()
+    );
+    println!(
+        "{} received from Cyclone after {:?}",
+        T::full_name(),
+        start.elapsed()
+    );
 }
 
 fn hex(bytes: &[u8]) -> String {

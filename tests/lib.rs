@@ -2,8 +2,8 @@
 //! that exercise CDR alignment (odd-length strings before 8-byte fields), NaN, non-ASCII text and large arrays.
 
 use farsight_msgs::{
-    CostMap, FeatureMap, HeadingScores, RosMessage, ackermann_msgs, builtin_interfaces, diagnostic_msgs,
-    geometry_msgs, nav_msgs, rosgraph_msgs, sensor_msgs, std_msgs,
+    CostMap, FeatureMap, HeadingScores, RosMessage, ackermann_msgs, builtin_interfaces,
+    diagnostic_msgs, geometry_msgs, nav_msgs, rosgraph_msgs, sensor_msgs, std_msgs,
 };
 
 /// A message encoded by farsight, with what a peer needs to decode it on its own.
@@ -28,7 +28,10 @@ pub fn sample<T: RosMessage>(msg: &T) -> Sample {
 
 pub fn header(frame: &str, sec: i32) -> std_msgs::msg::Header {
     std_msgs::msg::Header {
-        stamp: builtin_interfaces::msg::Time { sec, nanosec: 123_456_789 },
+        stamp: builtin_interfaces::msg::Time {
+            sec,
+            nanosec: 123_456_789,
+        },
         frame_id: frame.to_owned(),
     }
 }
@@ -42,10 +45,18 @@ pub fn camera_info() -> sensor_msgs::msg::CameraInfo {
         d: vec![0.1, -0.05, 0.001, 0.0, 0.0],
         k: [477.6, 0.0, 499.5, 0.0, 477.6, 252.0, 0.0, 0.0, 1.0],
         r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [477.6, 0.0, 499.5, 0.0, 0.0, 477.6, 252.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        p: [
+            477.6, 0.0, 499.5, 0.0, 0.0, 477.6, 252.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
         binning_x: 0,
         binning_y: 0,
-        roi: sensor_msgs::msg::RegionOfInterest { x_offset: 1, y_offset: 2, height: 3, width: 4, do_rectify: true },
+        roi: sensor_msgs::msg::RegionOfInterest {
+            x_offset: 1,
+            y_offset: 2,
+            height: 3,
+            width: 4,
+            do_rectify: true,
+        },
     }
 }
 
@@ -61,21 +72,41 @@ pub fn feature_map(channels: u32, height: u32, width: u32) -> FeatureMap {
         stride: 14,
         camera_info: camera_info(),
         encoding: FeatureMap::ENCODING_FLOAT32,
-        data: (0..len).map(|i| ((i % 977) as f32 - 488.0) / 97.0).collect(),
+        data: (0..len)
+            .map(|i| ((i % 977) as f32 - 488.0) / 97.0)
+            .collect(),
         data_f16: Vec::new(),
     }
 }
 
 fn quaternion() -> geometry_msgs::msg::Quaternion {
-    geometry_msgs::msg::Quaternion { x: 0.0, y: 0.0, z: 0.3826834323650898, w: 0.9238795325112867 }
+    geometry_msgs::msg::Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.3826834323650898,
+        w: 0.9238795325112867,
+    }
 }
 
 fn pose() -> geometry_msgs::msg::Pose {
-    geometry_msgs::msg::Pose { position: geometry_msgs::msg::Point { x: 12.5, y: -3.25, z: 0.75 }, orientation: quaternion() }
+    geometry_msgs::msg::Pose {
+        position: geometry_msgs::msg::Point {
+            x: 12.5,
+            y: -3.25,
+            z: 0.75,
+        },
+        orientation: quaternion(),
+    }
 }
 
 fn covariance() -> [f64; 36] {
-    std::array::from_fn(|i| if i % 7 == 0 { 0.01 * (i + 1) as f64 } else { 0.0 })
+    std::array::from_fn(|i| {
+        if i % 7 == 0 {
+            0.01 * (i + 1) as f64
+        } else {
+            0.0
+        }
+    })
 }
 
 /// One sample of each message type farsight publishes, subscribes to or records.
@@ -88,7 +119,9 @@ pub fn all_samples() -> Vec<Sample> {
             header: header("base_link", 42),
             angle_min: -1.5585245,
             angle_increment: 0.024543693,
-            scores: (0..128).map(|k| if k < 20 { f32::NAN } else { k as f32 / 128.0 }).collect(),
+            scores: (0..128)
+                .map(|k| if k < 20 { f32::NAN } else { k as f32 / 128.0 })
+                .collect(),
         }),
         sample(&CostMap {
             header: header("odom", 43),
@@ -99,7 +132,23 @@ pub fn all_samples() -> Vec<Sample> {
                 height: 3,
                 origin: pose(),
             },
-            cost: vec![0.0, 0.25, 0.5, 1.0, f32::NAN, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+            cost: vec![
+                0.0,
+                0.25,
+                0.5,
+                1.0,
+                f32::NAN,
+                0.1,
+                0.2,
+                0.3,
+                0.4,
+                0.5,
+                0.6,
+                0.7,
+                0.8,
+                0.9,
+                1.0,
+            ],
         }),
         sample(&sensor_msgs::msg::Image {
             header: header("cam", 5),
@@ -110,7 +159,11 @@ pub fn all_samples() -> Vec<Sample> {
             step: 9,
             data: (0..18).collect(),
         }),
-        sample(&sensor_msgs::msg::CompressedImage { header: header("cam", 6), format: "jpeg".into(), data: vec![0xFF, 0xD8, 0xFF, 0xD9, 7] }),
+        sample(&sensor_msgs::msg::CompressedImage {
+            header: header("cam", 6),
+            format: "jpeg".into(),
+            data: vec![0xFF, 0xD8, 0xFF, 0xD9, 7],
+        }),
         sample(&camera_info()),
         sample(&sensor_msgs::msg::PointCloud2 {
             header: header("lidar", 8),
@@ -119,7 +172,12 @@ pub fn all_samples() -> Vec<Sample> {
             fields: ["x", "y", "z"]
                 .iter()
                 .enumerate()
-                .map(|(i, name)| sensor_msgs::msg::PointField { name: (*name).into(), offset: 4 * i as u32, datatype: 7, count: 1 })
+                .map(|(i, name)| sensor_msgs::msg::PointField {
+                    name: (*name).into(),
+                    offset: 4 * i as u32,
+                    datatype: 7,
+                    count: 1,
+                })
                 .collect(),
             is_bigendian: false,
             point_step: 12,
@@ -138,31 +196,55 @@ pub fn all_samples() -> Vec<Sample> {
         }),
         sample(&sensor_msgs::msg::NavSatFix {
             header: header("gps", 10),
-            status: sensor_msgs::msg::NavSatStatus { status: 2, service: 1 },
+            status: sensor_msgs::msg::NavSatStatus {
+                status: 2,
+                service: 1,
+            },
             latitude: 40.4442,
             longitude: -79.9436,
             altitude: 287.5,
             position_covariance: [0.5; 9],
             position_covariance_type: 2,
         }),
-        sample(&geometry_msgs::msg::PoseStamped { header: header("map", 11), pose: pose() }),
+        sample(&geometry_msgs::msg::PoseStamped {
+            header: header("map", 11),
+            pose: pose(),
+        }),
         sample(&nav_msgs::msg::Odometry {
             header: header("odom", 12),
             child_frame_id: "base_link".into(),
-            pose: geometry_msgs::msg::PoseWithCovariance { pose: pose(), covariance: covariance() },
+            pose: geometry_msgs::msg::PoseWithCovariance {
+                pose: pose(),
+                covariance: covariance(),
+            },
             twist: geometry_msgs::msg::TwistWithCovariance {
-                twist: geometry_msgs::msg::Twist { linear: vec3(3.0, 0.0, 0.0), angular: vec3(0.0, 0.0, 0.2) },
+                twist: geometry_msgs::msg::Twist {
+                    linear: vec3(3.0, 0.0, 0.0),
+                    angular: vec3(0.0, 0.0, 0.2),
+                },
                 covariance: covariance(),
             },
         }),
         sample(&nav_msgs::msg::OccupancyGrid {
             header: header("odom", 13),
-            info: nav_msgs::msg::MapMetaData { map_load_time: builtin_interfaces::msg::Time { sec: 3, nanosec: 4 }, resolution: 0.5, width: 2, height: 2, origin: pose() },
+            info: nav_msgs::msg::MapMetaData {
+                map_load_time: builtin_interfaces::msg::Time { sec: 3, nanosec: 4 },
+                resolution: 0.5,
+                width: 2,
+                height: 2,
+                origin: pose(),
+            },
             data: vec![-1, 0, 50, 100],
         }),
         sample(&ackermann_msgs::msg::AckermannDriveStamped {
             header: header("base_link", 14),
-            drive: ackermann_msgs::msg::AckermannDrive { steering_angle: 0.3, steering_angle_velocity: 0.45, speed: 4.5, acceleration: 0.5, jerk: 0.0 },
+            drive: ackermann_msgs::msg::AckermannDrive {
+                steering_angle: 0.3,
+                steering_angle_velocity: 0.45,
+                speed: 4.5,
+                acceleration: 0.5,
+                jerk: 0.0,
+            },
         }),
         sample(&diagnostic_msgs::msg::DiagnosticArray {
             header: header("", 15),
@@ -171,29 +253,45 @@ pub fn all_samples() -> Vec<Sample> {
                 name: "frontier_selector: heading scores".into(),
                 message: "stale: 0.8 s old — falling back to the goal heading".into(),
                 hardware_id: "viking".into(),
-                values: vec![diagnostic_msgs::msg::KeyValue { key: "rate_hz".into(), value: "9.8".into() }],
+                values: vec![diagnostic_msgs::msg::KeyValue {
+                    key: "rate_hz".into(),
+                    value: "9.8".into(),
+                }],
             }],
         }),
-        sample(&rosgraph_msgs::msg::Clock { clock: builtin_interfaces::msg::Time { sec: 16, nanosec: 17 } }),
+        sample(&rosgraph_msgs::msg::Clock {
+            clock: builtin_interfaces::msg::Time {
+                sec: 16,
+                nanosec: 17,
+            },
+        }),
         sample(&std_msgs::msg::String { data: "a".into() }),
     ]
 }
 
 /// Compares what a peer decoded with what Rust encoded; NaN arrives as "NaN" from the peer and null from
 /// serde_json. Returns the path of the first difference.
-pub fn json_difference(rust: &serde_json::Value, peer: &serde_json::Value, path: &str) -> Option<String> {
+pub fn json_difference(
+    rust: &serde_json::Value,
+    peer: &serde_json::Value,
+    path: &str,
+) -> Option<String> {
     use serde_json::Value;
     match (rust, peer) {
         (Value::Null, Value::String(s)) if s == "NaN" => None,
         (Value::Number(a), Value::Number(b)) if a.as_f64() == b.as_f64() => None,
         (Value::Bool(a), Value::Number(b)) if Some(u64::from(*a)) == b.as_u64() => None,
-        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => {
-            a.iter().zip(b).enumerate().find_map(|(i, (x, y))| json_difference(x, y, &format!("{path}[{i}]")))
+        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
+            .iter()
+            .zip(b)
+            .enumerate()
+            .find_map(|(i, (x, y))| json_difference(x, y, &format!("{path}[{i}]"))),
+        (Value::Object(a), Value::Object(b)) if a.len() == b.len() => {
+            a.iter().find_map(|(k, x)| match b.get(k) {
+                Some(y) => json_difference(x, y, &format!("{path}.{k}")),
+                None => Some(format!("{path}.{k}: missing in peer")),
+            })
         }
-        (Value::Object(a), Value::Object(b)) if a.len() == b.len() => a.iter().find_map(|(k, x)| match b.get(k) {
-            Some(y) => json_difference(x, y, &format!("{path}.{k}")),
-            None => Some(format!("{path}.{k}: missing in peer")),
-        }),
         (a, b) if a == b => None,
         (a, b) => Some(format!("{path}: Rust {a} vs peer {b}")),
     }

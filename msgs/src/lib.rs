@@ -10,7 +10,9 @@ mod definition;
 mod farsight;
 
 pub use cdr::{CdrError, from_cdr, to_cdr};
-pub use definition::{FieldDef, FieldType, MsgDefError, Multiplicity, definition_of, parse_fields, schema_text};
+pub use definition::{
+    FieldDef, FieldType, MsgDefError, Multiplicity, definition_of, parse_fields, schema_text,
+};
 pub use farsight::{CostMap, FeatureMap, FeatureMapError, HeadingScores};
 pub use ros2_interfaces_jazzy_serde::{
     ackermann_msgs, builtin_interfaces, diagnostic_msgs, geometry_msgs, nav_msgs, rosgraph_msgs,

@@ -32,7 +32,10 @@ fn expected_format(field: &FieldDef) -> Format {
     };
     match field.multiplicity {
         Multiplicity::One => element,
-        Multiplicity::Array(size) => Format::TupleArray { content: Box::new(element), size },
+        Multiplicity::Array(size) => Format::TupleArray {
+            content: Box::new(element),
+            size,
+        },
         Multiplicity::Sequence => Format::Seq(Box::new(element)),
     }
 }
@@ -47,20 +50,29 @@ impl MessageVisitor for LayoutCheck {
     fn visit<T: RosMessage>(&mut self) {
         let full = T::full_name();
         let mut tracer = Tracer::new(TracerConfig::default());
-        tracer.trace_simple_type::<T>().unwrap_or_else(|e| panic!("tracing {full}: {e}"));
+        tracer
+            .trace_simple_type::<T>()
+            .unwrap_or_else(|e| panic!("tracing {full}: {e}"));
         let registry = tracer.registry().unwrap();
         let Some(ContainerFormat::Struct(fields)) = registry.get(T::NAME) else {
-            self.mismatches.push(format!("{full}: Rust type is not a struct named {}", T::NAME));
+            self.mismatches.push(format!(
+                "{full}: Rust type is not a struct named {}",
+                T::NAME
+            ));
             return;
         };
-        let rust: Vec<(String, Format)> = fields.iter().map(|f| (f.name.clone(), f.value.clone())).collect();
+        let rust: Vec<(String, Format)> = fields
+            .iter()
+            .map(|f| (f.name.clone(), f.value.clone()))
+            .collect();
         let msg: Vec<(String, Format)> = parse_fields(&full)
             .unwrap()
             .iter()
             .map(|f| (f.name.clone(), expected_format(f)))
             .collect();
         if rust != msg {
-            self.mismatches.push(format!("{full}:\n  .msg: {msg:?}\n  Rust: {rust:?}"));
+            self.mismatches
+                .push(format!("{full}:\n  .msg: {msg:?}\n  Rust: {rust:?}"));
         }
         self.checked.push(full);
     }
@@ -70,8 +82,16 @@ impl MessageVisitor for LayoutCheck {
 fn rust_structs_match_msg_definitions() {
     let mut check = LayoutCheck::default();
     visit_all_messages(&mut check);
-    assert!(check.mismatches.is_empty(), "{}", check.mismatches.join("\n"));
-    assert!(check.checked.len() >= 30, "checked only {:?}", check.checked);
+    assert!(
+        check.mismatches.is_empty(),
+        "{}",
+        check.mismatches.join("\n")
+    );
+    assert!(
+        check.checked.len() >= 30,
+        "checked only {:?}",
+        check.checked
+    );
     for ours in ["FeatureMap", "HeadingScores", "CostMap"] {
         assert!(check.checked.contains(&format!("farsight_msgs/msg/{ours}")));
     }
@@ -85,7 +105,13 @@ fn every_std_definition_file_is_known() {
             let package = if folder == "msg" {
                 "farsight_msgs".to_owned()
             } else {
-                entry.parent().unwrap().file_name().unwrap().to_string_lossy().into_owned()
+                entry
+                    .parent()
+                    .unwrap()
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned()
             };
             let name = entry.file_stem().unwrap().to_string_lossy();
             farsight_msgs::definition_of(&format!("{package}/{name}"))

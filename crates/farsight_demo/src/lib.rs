@@ -20,17 +20,36 @@ pub struct TalkerParams {
 
 impl Default for TalkerParams {
     fn default() -> Self {
-        Self { rate_hz: 10.0, channels: 384, height: 16, width: 16, half: false, model_id: "demo_pattern".into() }
+        Self {
+            rate_hz: 10.0,
+            channels: 384,
+            height: 16,
+            width: 16,
+            half: false,
+            model_id: "demo_pattern".into(),
+        }
     }
 }
 
 impl NodeParams for TalkerParams {
     fn validate(&self) -> Result<(), Invalid> {
-        ensure(self.rate_hz > 0.0 && self.rate_hz <= 100.0, "rate_hz", "(0, 100] Hz")?;
-        for (key, value) in [("channels", self.channels), ("height", self.height), ("width", self.width)] {
+        ensure(
+            self.rate_hz > 0.0 && self.rate_hz <= 100.0,
+            "rate_hz",
+            "(0, 100] Hz",
+        )?;
+        for (key, value) in [
+            ("channels", self.channels),
+            ("height", self.height),
+            ("width", self.width),
+        ] {
             ensure((1..=4096).contains(&value), key, "1..=4096")?;
         }
-        ensure(self.channels * self.height * self.width <= 16 << 20, "channels", "channels*height*width at most 16 Mi values")
+        ensure(
+            self.channels * self.height * self.width <= 16 << 20,
+            "channels",
+            "channels*height*width at most 16 Mi values",
+        )
     }
 }
 
@@ -63,7 +82,11 @@ pub fn describe(map: &FeatureMap) -> Result<String, String> {
         map.channels,
         map.height,
         map.width,
-        if map.encoding == FeatureMap::ENCODING_FLOAT16 { "float16" } else { "float32" },
+        if map.encoding == FeatureMap::ENCODING_FLOAT16 {
+            "float16"
+        } else {
+            "float32"
+        },
     ))
 }
 
@@ -74,11 +97,20 @@ mod tests {
     #[test]
     fn frames_carry_their_number_in_both_encodings() {
         for half in [false, true] {
-            let params = TalkerParams { channels: 2, height: 3, width: 4, half, ..Default::default() };
+            let params = TalkerParams {
+                channels: 2,
+                height: 3,
+                width: 4,
+                half,
+                ..Default::default()
+            };
             let map = demo_features(&params, Header::default(), 7);
             map.validate().unwrap();
             let line = describe(&map).unwrap();
-            assert!(line.starts_with("FeatureMap #7 from demo_pattern: 2x3x4"), "{line}");
+            assert!(
+                line.starts_with("FeatureMap #7 from demo_pattern: 2x3x4"),
+                "{line}"
+            );
         }
     }
 
@@ -86,12 +118,19 @@ mod tests {
     fn malformed_maps_are_described_not_indexed() {
         let mut map = demo_features(&TalkerParams::default(), Header::default(), 1);
         map.width += 1;
-        assert!(describe(&map).unwrap_err().contains("channels*height*width"));
+        assert!(
+            describe(&map)
+                .unwrap_err()
+                .contains("channels*height*width")
+        );
     }
 
     #[test]
     fn limits() {
-        let p = TalkerParams { rate_hz: 0.0, ..Default::default() };
+        let p = TalkerParams {
+            rate_hz: 0.0,
+            ..Default::default()
+        };
         assert_eq!(p.validate().unwrap_err().key, "rate_hz");
     }
 }

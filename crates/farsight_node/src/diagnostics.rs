@@ -32,7 +32,11 @@ impl Stream {
     }
 
     fn rate_hz(&self, now_ns: i64) -> f64 {
-        let recent = self.times.iter().filter(|&&t| now_ns - t <= WINDOW_NS).count();
+        let recent = self
+            .times
+            .iter()
+            .filter(|&&t| now_ns - t <= WINDOW_NS)
+            .count();
         recent as f64 / (WINDOW_NS as f64 * 1e-9)
     }
 }
@@ -47,7 +51,11 @@ pub struct Diagnostics {
 
 impl Diagnostics {
     pub fn new(node: &str) -> Self {
-        Self { node: node.to_owned(), inputs: BTreeMap::new(), outputs: BTreeMap::new() }
+        Self {
+            node: node.to_owned(),
+            inputs: BTreeMap::new(),
+            outputs: BTreeMap::new(),
+        }
     }
 
     /// Declares an input that is stale when its newest message is older than `max_age_ns`.
@@ -57,39 +65,68 @@ impl Diagnostics {
 
     /// A message arrived at `now_ns`.
     pub fn on_input(&mut self, topic: &str, now_ns: i64) {
-        self.inputs.entry(topic.to_owned()).or_default().record(now_ns);
+        self.inputs
+            .entry(topic.to_owned())
+            .or_default()
+            .record(now_ns);
     }
 
     pub fn on_output(&mut self, topic: &str, now_ns: i64) {
-        self.outputs.entry(topic.to_owned()).or_default().record(now_ns);
+        self.outputs
+            .entry(topic.to_owned())
+            .or_default()
+            .record(now_ns);
     }
 
     /// One status per topic: inputs are WARN when stale and ERROR when nothing ever came.
     pub fn statuses(&self, now_ns: i64) -> Vec<DiagnosticStatus> {
-        let kv = |key: &str, value: String| KeyValue { key: key.to_owned(), value };
+        let kv = |key: &str, value: String| KeyValue {
+            key: key.to_owned(),
+            value,
+        };
         let mut out = Vec::new();
         for (topic, s) in &self.inputs {
             let age_s = s.last_ns.map(|t| (now_ns - t) as f64 * 1e-9);
             let (level, message) = match (age_s, s.max_age_ns) {
                 (None, _) => (ERROR, "no message received yet".to_owned()),
-                (Some(age), Some(max)) if age > max as f64 * 1e-9 => (WARN, format!("stale: newest is {age:.2} s old")),
+                (Some(age), Some(max)) if age > max as f64 * 1e-9 => {
+                    (WARN, format!("stale: newest is {age:.2} s old"))
+                }
                 _ => (OK, "ok".to_owned()),
             };
-            let mut values = vec![kv("rate_hz", format!("{:.2}", s.rate_hz(now_ns))), kv("received", s.total.to_string())];
+            let mut values = vec![
+                kv("rate_hz", format!("{:.2}", s.rate_hz(now_ns))),
+                kv("received", s.total.to_string()),
+            ];
             if let Some(age) = age_s {
                 values.push(kv("age_s", format!("{age:.3}")));
             }
             out.push(self.status(&format!("input {topic}"), level, message, values));
         }
         for (topic, s) in &self.outputs {
-            let values = vec![kv("rate_hz", format!("{:.2}", s.rate_hz(now_ns))), kv("sent", s.total.to_string())];
+            let values = vec![
+                kv("rate_hz", format!("{:.2}", s.rate_hz(now_ns))),
+                kv("sent", s.total.to_string()),
+            ];
             out.push(self.status(&format!("output {topic}"), OK, "ok".into(), values));
         }
         out
     }
 
-    fn status(&self, what: &str, level: u8, message: String, values: Vec<KeyValue>) -> DiagnosticStatus {
-        DiagnosticStatus { level, name: format!("{}: {what}", self.node), message, hardware_id: self.node.clone(), values }
+    fn status(
+        &self,
+        what: &str,
+        level: u8,
+        message: String,
+        values: Vec<KeyValue>,
+    ) -> DiagnosticStatus {
+        DiagnosticStatus {
+            level,
+            name: format!("{}: {what}", self.node),
+            message,
+            hardware_id: self.node.clone(),
+            values,
+        }
     }
 }
 
@@ -111,12 +148,22 @@ mod tests {
         let now = 10 * S + 49 * S / 10;
         let statuses = d.statuses(now);
         let input = &statuses[0];
-        assert_eq!((input.level, input.name.as_str()), (OK, "/demo/listener: input /features"));
-        assert_eq!(input.values[0].value, "10.00", "50 messages in the 5 s window");
+        assert_eq!(
+            (input.level, input.name.as_str()),
+            (OK, "/demo/listener: input /features")
+        );
+        assert_eq!(
+            input.values[0].value, "10.00",
+            "50 messages in the 5 s window"
+        );
         assert_eq!(input.values[2].value, "0.000");
         assert_eq!(statuses[1].values[0].value, "10.00");
         let later = d.statuses(now + S);
         assert_eq!(later[0].level, WARN);
-        assert!(later[0].message.contains("1.00 s old"), "{}", later[0].message);
+        assert!(
+            later[0].message.contains("1.00 s old"),
+            "{}",
+            later[0].message
+        );
     }
 }

@@ -17,7 +17,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use farsight_msgs::{RosMessage, diagnostic_msgs::msg::DiagnosticArray, std_msgs::msg::Header};
-use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
+};
 use tokio::sync::watch;
 
 pub use diagnostics::Diagnostics;
@@ -59,16 +61,26 @@ impl RosArgs {
 
     /// The value of the last `-r __node:=` (or `__name`) / `-r __ns:=` rule.
     fn special(&self, keys: &[&str]) -> Option<String> {
-        self.ros.remap_rules.iter().rev().find(|r| keys.contains(&r.from.as_str())).map(|r| r.to.clone())
+        self.ros
+            .remap_rules
+            .iter()
+            .rev()
+            .find(|r| keys.contains(&r.from.as_str()))
+            .map(|r| r.to.clone())
     }
 
     pub fn node_name(&self, default: &str) -> String {
-        self.special(&["__node", "__name"]).unwrap_or_else(|| default.to_owned())
+        self.special(&["__node", "__name"])
+            .unwrap_or_else(|| default.to_owned())
     }
 
     pub fn namespace(&self) -> String {
         let ns = self.special(&["__ns"]).unwrap_or_else(|| "/".to_owned());
-        if ns.starts_with('/') { ns } else { format!("/{ns}") }
+        if ns.starts_with('/') {
+            ns
+        } else {
+            format!("/{ns}")
+        }
     }
 
     /// Topic remaps for this node, as (from, to) fully-qualified names.
@@ -77,7 +89,12 @@ impl RosArgs {
             .get_remap_rules_for_node(node)
             .into_iter()
             .filter(|r| !r.from.starts_with("__"))
-            .map(|r| (qualify(&r.from, namespace, node), qualify(&r.to, namespace, node)))
+            .map(|r| {
+                (
+                    qualify(&r.from, namespace, node),
+                    qualify(&r.to, namespace, node),
+                )
+            })
             .collect()
     }
 
@@ -133,14 +150,20 @@ fn domain_id() -> Result<u16, ShellError> {
     match std::env::var("ROS_DOMAIN_ID") {
         Err(_) => Ok(0),
         Ok(s) if s.trim().is_empty() => Ok(0),
-        Ok(s) => s.trim().parse().ok().filter(|d| *d <= 232).ok_or(ShellError::DomainId(s)),
+        Ok(s) => s
+            .trim()
+            .parse()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or(ShellError::DomainId(s)),
     }
 }
 
 /// Loopback only, as ROS 2 spells it (Humble's `ROS_LOCALHOST_ONLY`, Jazzy's discovery range).
 fn localhost_only() -> bool {
     std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
-        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"))
+        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"))
 }
 
 impl<P: NodeParams> Shell<P> {
@@ -158,11 +181,14 @@ impl<P: NodeParams> Shell<P> {
         if localhost_only() {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
-        let context = Context::from_domain_participant(builder.build().map_err(dds)?).map_err(dds)?;
+        let context =
+            Context::from_domain_participant(builder.build().map_err(dds)?).map_err(dds)?;
 
         let (params_tx, params) = watch::channel(initial);
         let table = Arc::new(Mutex::new(table));
-        let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+        let mut options = NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(true);
         for (key, value) in table.lock().expect("parameter table").iter() {
             options = options.declare_parameter(key, value.clone());
         }
@@ -171,24 +197,40 @@ impl<P: NodeParams> Shell<P> {
         options = options
             .parameter_validator(Box::new(move |key, value| {
                 let mut candidate = validator_table.lock().expect("parameter table").clone();
-                candidate.set(&node_fqn, key, value.clone(), params::Source::Service).map_err(|e| e.to_string())?;
+                candidate
+                    .set(&node_fqn, key, value.clone(), params::Source::Service)
+                    .map_err(|e| e.to_string())?;
                 candidate.build::<P>().map(drop).map_err(|e| e.to_string())
             }))
             .parameter_set_action(Box::new(move |key, value| {
                 let mut table = table.lock().expect("parameter table");
-                table.set(&fqn, key, value.clone(), params::Source::Service).map_err(|e| e.to_string())?;
+                table
+                    .set(&fqn, key, value.clone(), params::Source::Service)
+                    .map_err(|e| e.to_string())?;
                 let updated = table.build::<P>().map_err(|e| e.to_string())?;
                 tracing::debug!("parameter {key} = {value:?}");
                 params_tx.send_replace(updated);
                 Ok(())
             }));
-        let node_name = NodeName::new(&namespace, &name).map_err(|e| ShellError::Name { name: name.clone(), reason: format!("{e:?}") })?;
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| ShellError::Name {
+            name: name.clone(),
+            reason: format!("{e:?}"),
+        })?;
         let mut node = context.new_node(node_name, options).map_err(dds)?;
         tokio::spawn(node.spinner().map_err(dds)?.spin());
 
         let remaps = args.remaps(&name, &namespace);
         let diagnostics = Arc::new(Mutex::new(Diagnostics::new(&node.fully_qualified_name())));
-        let mut shell = Self { node, user_args: args.user_args, params, diagnostics, namespace, name, remaps, context };
+        let mut shell = Self {
+            node,
+            user_args: args.user_args,
+            params,
+            diagnostics,
+            namespace,
+            name,
+            remaps,
+            context,
+        };
         shell.spawn_diagnostics()?;
         Ok(shell)
     }
@@ -196,23 +238,47 @@ impl<P: NodeParams> Shell<P> {
     /// The fully-qualified topic name after the namespace and `-r from:=to` remaps.
     pub fn resolve(&self, topic: &str) -> String {
         let qualified = qualify(topic, &self.namespace, &self.name);
-        self.remaps.iter().rev().find(|(from, _)| *from == qualified).map(|(_, to)| to.clone()).unwrap_or(qualified)
+        self.remaps
+            .iter()
+            .rev()
+            .find(|(from, _)| *from == qualified)
+            .map(|(_, to)| to.clone())
+            .unwrap_or(qualified)
     }
 
-    fn topic<T: RosMessage>(&self, topic: &str, qos: &QosProfile) -> Result<rustdds::Topic, ShellError> {
+    fn topic<T: RosMessage>(
+        &self,
+        topic: &str,
+        qos: &QosProfile,
+    ) -> Result<rustdds::Topic, ShellError> {
         let resolved = self.resolve(topic);
-        let name = Name::parse(&resolved).map_err(|e| ShellError::Name { name: resolved.clone(), reason: format!("{e:?}") })?;
-        self.node.create_topic(&name, T::type_name(), qos).map_err(dds)
+        let name = Name::parse(&resolved).map_err(|e| ShellError::Name {
+            name: resolved.clone(),
+            reason: format!("{e:?}"),
+        })?;
+        self.node
+            .create_topic(&name, T::type_name(), qos)
+            .map_err(dds)
     }
 
-    pub fn publisher<T: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<T>, ShellError> {
+    pub fn publisher<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<T>, ShellError> {
         let topic = self.topic::<T>(topic, &qos)?;
         self.node.create_publisher(&topic, Some(qos)).map_err(dds)
     }
 
-    pub fn subscription<T: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<T>, ShellError> {
+    pub fn subscription<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: QosProfile,
+    ) -> Result<Subscription<T>, ShellError> {
         let topic = self.topic::<T>(topic, &qos)?;
-        self.node.create_subscription(&topic, Some(qos)).map_err(dds)
+        self.node
+            .create_subscription(&topic, Some(qos))
+            .map_err(dds)
     }
 
     /// ROS time in nanoseconds: `/clock` when `use_sim_time` is true, else the system clock.
@@ -224,13 +290,17 @@ impl<P: NodeParams> Shell<P> {
     pub fn header(&self, frame_id: &str) -> Header {
         let ns = self.now_ns();
         Header {
-            stamp: farsight_msgs::builtin_interfaces::msg::Time { sec: ns.div_euclid(1_000_000_000) as i32, nanosec: ns.rem_euclid(1_000_000_000) as u32 },
+            stamp: farsight_msgs::builtin_interfaces::msg::Time {
+                sec: ns.div_euclid(1_000_000_000) as i32,
+                nanosec: ns.rem_euclid(1_000_000_000) as u32,
+            },
             frame_id: frame_id.to_owned(),
         }
     }
 
     fn spawn_diagnostics(&mut self) -> Result<(), ShellError> {
-        let publisher: Publisher<DiagnosticArray> = self.publisher("/diagnostics", qos::default())?;
+        let publisher: Publisher<DiagnosticArray> =
+            self.publisher("/diagnostics", qos::default())?;
         let diagnostics = self.diagnostics.clone();
         tokio::spawn(async move {
             let mut tick = tokio::time::interval(Duration::from_secs(1));
@@ -239,10 +309,16 @@ impl<P: NodeParams> Shell<P> {
                 let now = system_now_ns();
                 let status = diagnostics.lock().expect("diagnostics").statuses(now);
                 let header = Header {
-                    stamp: farsight_msgs::builtin_interfaces::msg::Time { sec: now.div_euclid(1_000_000_000) as i32, nanosec: now.rem_euclid(1_000_000_000) as u32 },
+                    stamp: farsight_msgs::builtin_interfaces::msg::Time {
+                        sec: now.div_euclid(1_000_000_000) as i32,
+                        nanosec: now.rem_euclid(1_000_000_000) as u32,
+                    },
                     frame_id: String::new(),
                 };
-                if let Err(e) = publisher.async_publish(DiagnosticArray { header, status }).await {
+                if let Err(e) = publisher
+                    .async_publish(DiagnosticArray { header, status })
+                    .await
+                {
                     tracing::debug!("diagnostics not published: {e:?}");
                 }
             }
@@ -271,9 +347,17 @@ pub async fn shutdown_signal() {
 fn init_logging(level: tracing::Level) {
     // RustDDS warns on every datagram over 1500 B; those are normal for large messages.
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
-        tracing_subscriber::EnvFilter::new(format!("{level},rustdds=warn,rustdds::network::udp_sender=error"))
+        tracing_subscriber::EnvFilter::new(format!(
+            "{level},rustdds=warn,rustdds::network::udp_sender=error"
+        ))
     });
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+    // No colour codes when stderr is a pipe (the launcher prefixes and forwards each line).
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(ansi)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 /// The whole life of a node process: arguments, logging, parameters, the graph, then `body` until it ends
@@ -319,11 +403,34 @@ mod tests {
 
     #[test]
     fn node_name_namespace_and_remaps() {
-        let a = args(&["--rate", "5", "--ros-args", "-r", "__node:=talker", "-r", "__ns:=/demo", "-r", "features:=/radio/features", "-r", "~/out:=/x", "--log-level", "debug"]);
+        let a = args(&[
+            "--rate",
+            "5",
+            "--ros-args",
+            "-r",
+            "__node:=talker",
+            "-r",
+            "__ns:=/demo",
+            "-r",
+            "features:=/radio/features",
+            "-r",
+            "~/out:=/x",
+            "--log-level",
+            "debug",
+        ]);
         assert_eq!(a.user_args, ["node", "--rate", "5"]);
-        assert_eq!((a.node_name("default"), a.namespace()), ("talker".to_owned(), "/demo".to_owned()));
+        assert_eq!(
+            (a.node_name("default"), a.namespace()),
+            ("talker".to_owned(), "/demo".to_owned())
+        );
         let remaps = a.remaps("talker", "/demo");
-        assert_eq!(remaps, [("/demo/features".to_owned(), "/radio/features".to_owned()), ("/demo/talker/out".to_owned(), "/x".to_owned())]);
+        assert_eq!(
+            remaps,
+            [
+                ("/demo/features".to_owned(), "/radio/features".to_owned()),
+                ("/demo/talker/out".to_owned(), "/x".to_owned())
+            ]
+        );
         assert_eq!(a.log_level("talker"), tracing::Level::DEBUG);
     }
 

@@ -14,7 +14,9 @@ use serde_json::Value;
 use yaml_rust2::{Yaml, YamlLoader};
 
 /// A node's typed parameters.
-pub trait NodeParams: Serialize + DeserializeOwned + Default + Clone + Send + Sync + 'static {
+pub trait NodeParams:
+    Serialize + DeserializeOwned + Default + Clone + Send + Sync + 'static
+{
     /// Checks ranges and consistency; an error names the offending key and what is allowed.
     fn validate(&self) -> Result<(), Invalid>;
 }
@@ -38,7 +40,14 @@ pub struct Invalid {
 
 /// `Ok` when `ok`, else an [`Invalid`] for `key` saying what is allowed.
 pub fn ensure(ok: bool, key: &str, allowed: impl Into<String>) -> Result<(), Invalid> {
-    if ok { Ok(()) } else { Err(Invalid { key: key.to_owned(), allowed: allowed.into() }) }
+    if ok {
+        Ok(())
+    } else {
+        Err(Invalid {
+            key: key.to_owned(),
+            allowed: allowed.into(),
+        })
+    }
 }
 
 /// Where a parameter's value came from, for error messages.
@@ -66,11 +75,26 @@ pub enum ParamError {
     #[error("parameter file {file}: {problem}")]
     File { file: PathBuf, problem: String },
     #[error("unknown parameter `{key}` in {origin} for node {node}; known parameters: {known}")]
-    Unknown { key: String, origin: Source, node: String, known: String },
+    Unknown {
+        key: String,
+        origin: Source,
+        node: String,
+        known: String,
+    },
     #[error("parameter `{key}` in {origin} is {given}, expected {expected}")]
-    Type { key: String, origin: Source, given: String, expected: String },
+    Type {
+        key: String,
+        origin: Source,
+        given: String,
+        expected: String,
+    },
     #[error("parameter `{key}` = {value} (from {origin}): allowed is {allowed}")]
-    Range { key: String, value: String, origin: Source, allowed: String },
+    Range {
+        key: String,
+        value: String,
+        origin: Source,
+        allowed: String,
+    },
 }
 
 /// Flat `dotted.name -> value` view of a parameter struct, with where each value came from.
@@ -92,15 +116,29 @@ impl ParamTable {
             .into_iter()
             .map(|(key, value)| (key, (json_to_param(&value), Source::Default)))
             .collect();
-        values.insert(USE_SIM_TIME.to_owned(), (ParameterValue::Boolean(false), Source::Default));
+        values.insert(
+            USE_SIM_TIME.to_owned(),
+            (ParameterValue::Boolean(false), Source::Default),
+        );
         Self { values }
     }
 
     /// Sets `key` from `source`, refusing keys that `P` does not have and values of another type.
-    pub fn set(&mut self, node: &str, key: &str, value: ParameterValue, source: Source) -> Result<(), ParamError> {
+    pub fn set(
+        &mut self,
+        node: &str,
+        key: &str,
+        value: ParameterValue,
+        source: Source,
+    ) -> Result<(), ParamError> {
         let Some((current, _)) = self.values.get(key) else {
             let known = self.values.keys().cloned().collect::<Vec<_>>().join(", ");
-            return Err(ParamError::Unknown { key: key.to_owned(), origin: source, node: node.to_owned(), known });
+            return Err(ParamError::Unknown {
+                key: key.to_owned(),
+                origin: source,
+                node: node.to_owned(),
+                known,
+            });
         };
         let value = coerce(current, value).map_err(|given| ParamError::Type {
             key: key.to_owned(),
@@ -123,7 +161,11 @@ impl ParamTable {
     /// Builds and validates the typed struct.
     pub fn build<P: NodeParams>(&self) -> Result<P, ParamError> {
         let mut root = Value::Object(Default::default());
-        for (key, (value, _)) in self.values.iter().filter(|(k, _)| k.as_str() != USE_SIM_TIME) {
+        for (key, (value, _)) in self
+            .values
+            .iter()
+            .filter(|(k, _)| k.as_str() != USE_SIM_TIME)
+        {
             insert_dotted(&mut root, key, param_to_json(value));
         }
         let params: P = serde_json::from_value(root).map_err(|e| ParamError::Type {
@@ -133,8 +175,17 @@ impl ParamTable {
             expected: "the parameter struct's layout".into(),
         })?;
         params.validate().map_err(|Invalid { key, allowed }| {
-            let (value, source) = self.values.get(&key).cloned().unwrap_or((ParameterValue::NotSet, Source::Default));
-            ParamError::Range { value: display(&value), key, origin: source, allowed }
+            let (value, source) = self
+                .values
+                .get(&key)
+                .cloned()
+                .unwrap_or((ParameterValue::NotSet, Source::Default));
+            ParamError::Range {
+                value: display(&value),
+                key,
+                origin: source,
+                allowed,
+            }
         })?;
         Ok(params)
     }
@@ -143,7 +194,10 @@ impl ParamTable {
 /// Loads `P` for the node `node_fqn` (e.g. `/demo/talker`): defaults, then each parameter file in order
 /// (sections `/**`, `node`, `/ns/node`, wildcards), then `-p` overrides; unknown keys, wrong types and
 /// invalid values are errors.
-pub fn load<P: NodeParams>(node_fqn: &str, ros_args: &ros2args::Ros2Args) -> Result<(P, ParamTable), ParamError> {
+pub fn load<P: NodeParams>(
+    node_fqn: &str,
+    ros_args: &ros2args::Ros2Args,
+) -> Result<(P, ParamTable), ParamError> {
     let mut table = ParamTable::defaults::<P>();
     for file in &ros_args.param_files {
         for (key, value) in read_param_file(file, node_fqn)? {
@@ -151,13 +205,19 @@ pub fn load<P: NodeParams>(node_fqn: &str, ros_args: &ros2args::Ros2Args) -> Res
         }
     }
     let node_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
-    for assignment in ros_args.param_assignments.iter().filter(|p| p.applies_to_node(node_name)) {
+    for assignment in ros_args
+        .param_assignments
+        .iter()
+        .filter(|p| p.applies_to_node(node_name))
+    {
         let mut flat = BTreeMap::new();
-        flatten_yaml(&assignment.name, assignment.value(), &mut flat).map_err(|problem| ParamError::Type {
-            key: assignment.name.clone(),
-            origin: Source::CommandLine,
-            given: problem,
-            expected: "a ROS parameter value".into(),
+        flatten_yaml(&assignment.name, assignment.value(), &mut flat).map_err(|problem| {
+            ParamError::Type {
+                key: assignment.name.clone(),
+                origin: Source::CommandLine,
+                given: problem,
+                expected: "a ROS parameter value".into(),
+            }
         })?;
         for (key, value) in flat {
             table.set(node_fqn, &key, value, Source::CommandLine)?;
@@ -168,53 +228,87 @@ pub fn load<P: NodeParams>(node_fqn: &str, ros_args: &ros2args::Ros2Args) -> Res
 }
 
 /// The parameters a ROS 2 parameter file gives the node `node_fqn`, flattened to dotted names.
-pub fn read_param_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, ParameterValue)>, ParamError> {
-    let fail = |problem: String| ParamError::File { file: path.to_owned(), problem };
+pub fn read_param_file(
+    path: &Path,
+    node_fqn: &str,
+) -> Result<Vec<(String, ParameterValue)>, ParamError> {
+    let fail = |problem: String| ParamError::File {
+        file: path.to_owned(),
+        problem,
+    };
     let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot be read: {e}")))?;
     let docs = YamlLoader::load_from_str(&text).map_err(|e| fail(format!("is not YAML: {e}")))?;
-    let Some(doc) = docs.first() else { return Ok(Vec::new()) };
-    let sections = doc.as_hash().ok_or_else(|| fail("must map node names to `ros__parameters`".into()))?;
+    let Some(doc) = docs.first() else {
+        return Ok(Vec::new());
+    };
+    let sections = doc
+        .as_hash()
+        .ok_or_else(|| fail("must map node names to `ros__parameters`".into()))?;
     let mut out = BTreeMap::new();
     for (section, body) in sections {
-        let section = section.as_str().ok_or_else(|| fail("node names must be strings".into()))?;
+        let section = section
+            .as_str()
+            .ok_or_else(|| fail("node names must be strings".into()))?;
         if !section_matches(section, node_fqn) {
             continue;
         }
         let params = body
             .as_hash()
             .and_then(|h| h.get(&Yaml::String("ros__parameters".into())))
-            .ok_or_else(|| fail(format!("section `{section}` has no `ros__parameters` mapping")))?;
+            .ok_or_else(|| {
+                fail(format!(
+                    "section `{section}` has no `ros__parameters` mapping"
+                ))
+            })?;
         if !matches!(params, Yaml::Hash(_)) {
-            return Err(fail(format!("`{section}.ros__parameters` must be a mapping")));
+            return Err(fail(format!(
+                "`{section}.ros__parameters` must be a mapping"
+            )));
         }
-        flatten_yaml("", params, &mut out).map_err(|problem| fail(format!("in `{section}`: {problem}")))?;
+        flatten_yaml("", params, &mut out)
+            .map_err(|problem| fail(format!("in `{section}`: {problem}")))?;
     }
     Ok(out.into_iter().collect())
 }
 
-/// Whether a parameter-file section applies to the node: `/**`, `/ns/node`, the bare node name, wildcards.
+/// Whether a parameter-file section applies to the node, as rcl decides: the section is a fully-qualified
+/// node name (a missing leading `/` is implied) or a wildcard pattern (`/**`, `/**/talker`, `/demo/*`).
 fn section_matches(section: &str, node_fqn: &str) -> bool {
-    let node_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
-    if section.contains('*') {
-        let pattern = if section.starts_with('/') { section.to_owned() } else { format!("/{section}") };
-        return ros2args::match_wildcard_pattern(&pattern, node_fqn);
+    let pattern = if section.starts_with('/') {
+        section.to_owned()
+    } else {
+        format!("/{section}")
+    };
+    if pattern.contains('*') {
+        ros2args::match_wildcard_pattern(&pattern, node_fqn)
+    } else {
+        pattern == node_fqn
     }
-    section == node_fqn || section == node_name || format!("/{section}") == node_fqn
 }
 
-fn flatten_yaml(prefix: &str, yaml: &Yaml, out: &mut BTreeMap<String, ParameterValue>) -> Result<(), String> {
+fn flatten_yaml(
+    prefix: &str,
+    yaml: &Yaml,
+    out: &mut BTreeMap<String, ParameterValue>,
+) -> Result<(), String> {
     let value = match yaml {
         Yaml::Hash(map) => {
             for (k, v) in map {
                 let k = k.as_str().ok_or("parameter names must be strings")?;
-                let key = if prefix.is_empty() { k.to_owned() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.to_owned()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten_yaml(&key, v, out)?;
             }
             return Ok(());
         }
         Yaml::Boolean(b) => ParameterValue::Boolean(*b),
         Yaml::Integer(i) => ParameterValue::Integer(*i),
-        Yaml::Real(_) => ParameterValue::Double(yaml.as_f64().ok_or(format!("`{prefix}` is not a number"))?),
+        Yaml::Real(_) => {
+            ParameterValue::Double(yaml.as_f64().ok_or(format!("`{prefix}` is not a number"))?)
+        }
         Yaml::String(s) => ParameterValue::String(s.clone()),
         Yaml::Array(items) => yaml_array(prefix, items)?,
         other => return Err(format!("`{prefix}` has an unsupported value {other:?}")),
@@ -227,13 +321,39 @@ fn yaml_array(key: &str, items: &[Yaml]) -> Result<ParameterValue, String> {
     let mixed = || format!("`{key}` mixes types; ROS arrays hold one type");
     Ok(match items.first() {
         None => ParameterValue::StringArray(Vec::new()),
-        Some(Yaml::Boolean(_)) => ParameterValue::BooleanArray(items.iter().map(|v| v.as_bool().ok_or_else(mixed)).collect::<Result<_, _>>()?),
-        Some(Yaml::Integer(_)) => ParameterValue::IntegerArray(items.iter().map(|v| v.as_i64().ok_or_else(mixed)).collect::<Result<_, _>>()?),
-        Some(Yaml::Real(_)) => ParameterValue::DoubleArray(
-            items.iter().map(|v| v.as_f64().or_else(|| v.as_i64().map(|i| i as f64)).ok_or_else(mixed)).collect::<Result<_, _>>()?,
+        Some(Yaml::Boolean(_)) => ParameterValue::BooleanArray(
+            items
+                .iter()
+                .map(|v| v.as_bool().ok_or_else(mixed))
+                .collect::<Result<_, _>>()?,
         ),
-        Some(Yaml::String(_)) => ParameterValue::StringArray(items.iter().map(|v| v.as_str().map(str::to_owned).ok_or_else(mixed)).collect::<Result<_, _>>()?),
-        Some(other) => return Err(format!("`{key}` holds {other:?}; ROS arrays hold bools, integers, doubles or strings")),
+        Some(Yaml::Integer(_)) => ParameterValue::IntegerArray(
+            items
+                .iter()
+                .map(|v| v.as_i64().ok_or_else(mixed))
+                .collect::<Result<_, _>>()?,
+        ),
+        Some(Yaml::Real(_)) => ParameterValue::DoubleArray(
+            items
+                .iter()
+                .map(|v| {
+                    v.as_f64()
+                        .or_else(|| v.as_i64().map(|i| i as f64))
+                        .ok_or_else(mixed)
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        Some(Yaml::String(_)) => ParameterValue::StringArray(
+            items
+                .iter()
+                .map(|v| v.as_str().map(str::to_owned).ok_or_else(mixed))
+                .collect::<Result<_, _>>()?,
+        ),
+        Some(other) => {
+            return Err(format!(
+                "`{key}` holds {other:?}; ROS arrays hold bools, integers, doubles or strings"
+            ));
+        }
     })
 }
 
@@ -243,8 +363,14 @@ fn coerce(current: &ParameterValue, value: ParameterValue) -> Result<ParameterVa
     use ParameterValue as V;
     match (current, value) {
         (V::Double(_), V::Integer(i)) => Ok(V::Double(i as f64)),
-        (V::DoubleArray(_), V::IntegerArray(a)) => Ok(V::DoubleArray(a.into_iter().map(|i| i as f64).collect())),
-        (V::BooleanArray(_) | V::IntegerArray(_) | V::DoubleArray(_), V::StringArray(a)) if a.is_empty() => Ok(empty_like(current)),
+        (V::DoubleArray(_), V::IntegerArray(a)) => {
+            Ok(V::DoubleArray(a.into_iter().map(|i| i as f64).collect()))
+        }
+        (V::BooleanArray(_) | V::IntegerArray(_) | V::DoubleArray(_), V::StringArray(a))
+            if a.is_empty() =>
+        {
+            Ok(empty_like(current))
+        }
         (c, v) if std::mem::discriminant(c) == std::mem::discriminant(&v) => Ok(v),
         (_, v) => Err(format!("{} {}", type_name(&v), display(&v))),
     }
@@ -283,7 +409,11 @@ fn flatten(prefix: &str, json: &Value, out: &mut BTreeMap<String, Value>) {
     match json {
         Value::Object(map) => {
             for (k, v) in map {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten(&key, v, out);
             }
         }
@@ -302,7 +432,9 @@ fn insert_dotted(root: &mut Value, key: &str, value: Value) {
             map.insert(part.to_owned(), value);
             return;
         }
-        node = map.entry(part.to_owned()).or_insert_with(|| Value::Object(Default::default()));
+        node = map
+            .entry(part.to_owned())
+            .or_insert_with(|| Value::Object(Default::default()));
     }
 }
 
@@ -313,12 +445,25 @@ fn json_to_param(value: &Value) -> ParameterValue {
         Value::Number(n) => ParameterValue::Integer(n.as_i64().unwrap_or_default()),
         Value::String(s) => ParameterValue::String(s.clone()),
         Value::Array(items) => match items.first() {
-            Some(Value::Bool(_)) => ParameterValue::BooleanArray(items.iter().filter_map(Value::as_bool).collect()),
-            Some(Value::Number(n)) if n.is_f64() => ParameterValue::DoubleArray(items.iter().filter_map(Value::as_f64).collect()),
-            Some(Value::Number(_)) => ParameterValue::IntegerArray(items.iter().filter_map(Value::as_i64).collect()),
-            _ => ParameterValue::StringArray(items.iter().filter_map(|v| v.as_str().map(str::to_owned)).collect()),
+            Some(Value::Bool(_)) => {
+                ParameterValue::BooleanArray(items.iter().filter_map(Value::as_bool).collect())
+            }
+            Some(Value::Number(n)) if n.is_f64() => {
+                ParameterValue::DoubleArray(items.iter().filter_map(Value::as_f64).collect())
+            }
+            Some(Value::Number(_)) => {
+                ParameterValue::IntegerArray(items.iter().filter_map(Value::as_i64).collect())
+            }
+            _ => ParameterValue::StringArray(
+                items
+                    .iter()
+                    .filter_map(|v| v.as_str().map(str::to_owned))
+                    .collect(),
+            ),
         },
-        Value::Null | Value::Object(_) => panic!("parameter defaults must be values, not {value}: give every field a default"),
+        Value::Null | Value::Object(_) => {
+            panic!("parameter defaults must be values, not {value}: give every field a default")
+        }
     }
 }
 
@@ -359,19 +504,36 @@ mod tests {
 
     impl Default for Talker {
         fn default() -> Self {
-            Self { rate_hz: 10.0, channels: 384, half: false, camera: Camera { fx: 477.6, frame: "cam".into() }, bins: vec![0.5] }
+            Self {
+                rate_hz: 10.0,
+                channels: 384,
+                half: false,
+                camera: Camera {
+                    fx: 477.6,
+                    frame: "cam".into(),
+                },
+                bins: vec![0.5],
+            }
         }
     }
 
     impl NodeParams for Talker {
         fn validate(&self) -> Result<(), Invalid> {
-            ensure(self.rate_hz > 0.0 && self.rate_hz <= 100.0, "rate_hz", "(0, 100] Hz")?;
+            ensure(
+                self.rate_hz > 0.0 && self.rate_hz <= 100.0,
+                "rate_hz",
+                "(0, 100] Hz",
+            )?;
             ensure(self.channels >= 1, "channels", "at least 1")
         }
     }
 
     fn args(list: &[&str]) -> ros2args::Ros2Args {
-        let argv: Vec<String> = ["node", "--ros-args"].iter().chain(list).map(|s| s.to_string()).collect();
+        let argv: Vec<String> = ["node", "--ros-args"]
+            .iter()
+            .chain(list)
+            .map(|s| s.to_string())
+            .collect();
         ros2args::parse_ros2_args(&argv).unwrap().0
     }
 
@@ -386,53 +548,110 @@ mod tests {
         let f = file(
             "/**:\n  ros__parameters:\n    rate_hz: 5\n    use_sim_time: true\n\
              /demo/talker:\n  ros__parameters:\n    camera:\n      fx: 500.5\n    bins: [1, 2]\n\
-             other:\n  ros__parameters:\n    rate_hz: 99.0\n",
+             other:\n  ros__parameters:\n    rate_hz: 99.0\n\
+             talker:\n  ros__parameters:\n    rate_hz: 98.0\n",
         );
         let path = f.path().display().to_string();
-        let (p, table) = load::<Talker>("/demo/talker", &args(&["--params-file", &path, "-p", "channels:=768", "-p", "camera.frame:=left"])).unwrap();
+        let (p, table) = load::<Talker>(
+            "/demo/talker",
+            &args(&[
+                "--params-file",
+                &path,
+                "-p",
+                "channels:=768",
+                "-p",
+                "camera.frame:=left",
+            ]),
+        )
+        .unwrap();
         assert_eq!(p.rate_hz, 5.0, "an integer is accepted for a double");
         assert_eq!(p.channels, 768);
-        assert_eq!(p.camera, Camera { fx: 500.5, frame: "left".into() });
+        assert_eq!(
+            p.camera,
+            Camera {
+                fx: 500.5,
+                frame: "left".into()
+            }
+        );
         assert_eq!(p.bins, vec![1.0, 2.0]);
-        assert_eq!(table.get(USE_SIM_TIME), Some(&ParameterValue::Boolean(true)));
+        assert_eq!(
+            table.get(USE_SIM_TIME),
+            Some(&ParameterValue::Boolean(true))
+        );
     }
 
     #[test]
     fn unknown_key_names_key_file_and_known_keys() {
         let f = file("talker:\n  ros__parameters:\n    rat_hz: 5.0\n");
         let path = f.path().display().to_string();
-        let err = load::<Talker>("/talker", &args(&["--params-file", &path])).unwrap_err().to_string();
+        let err = load::<Talker>("/talker", &args(&["--params-file", &path]))
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with(&format!("unknown parameter `rat_hz` in {path} for node /talker; known parameters: bins, camera.frame, camera.fx, channels")), "{err}");
     }
 
     #[test]
     fn wrong_type_names_given_and_expected() {
-        let err = load::<Talker>("/talker", &args(&["-p", "half:=yes_please"])).unwrap_err().to_string();
-        assert_eq!(err, "parameter `half` in the command line (-p) is a string \"yes_please\", expected a bool");
+        let err = load::<Talker>("/talker", &args(&["-p", "half:=yes_please"]))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            err,
+            "parameter `half` in the command line (-p) is a string \"yes_please\", expected a bool"
+        );
     }
 
     #[test]
     fn out_of_range_names_value_source_and_allowed() {
         let f = file("/**:\n  ros__parameters:\n    rate_hz: -2.5\n");
         let path = f.path().display().to_string();
-        let err = load::<Talker>("/talker", &args(&["--params-file", &path])).unwrap_err().to_string();
-        assert_eq!(err, format!("parameter `rate_hz` = -2.5 (from {path}): allowed is (0, 100] Hz"));
+        let err = load::<Talker>("/talker", &args(&["--params-file", &path]))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            err,
+            format!("parameter `rate_hz` = -2.5 (from {path}): allowed is (0, 100] Hz")
+        );
     }
 
     #[test]
     fn missing_and_malformed_files() {
-        let err = load::<Talker>("/talker", &args(&["--params-file", "/nonexistent/p.yaml"])).unwrap_err().to_string();
-        assert!(err.starts_with("parameter file /nonexistent/p.yaml: cannot be read"), "{err}");
+        let err = load::<Talker>("/talker", &args(&["--params-file", "/nonexistent/p.yaml"]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("parameter file /nonexistent/p.yaml: cannot be read"),
+            "{err}"
+        );
         let f = file("talker:\n  rate_hz: 3.0\n");
-        let err = load::<Talker>("/talker", &args(&["--params-file", &f.path().display().to_string()])).unwrap_err().to_string();
-        assert!(err.ends_with("section `talker` has no `ros__parameters` mapping"), "{err}");
+        let err = load::<Talker>(
+            "/talker",
+            &args(&["--params-file", &f.path().display().to_string()]),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.ends_with("section `talker` has no `ros__parameters` mapping"),
+            "{err}"
+        );
     }
 
     #[test]
     fn defaults_are_valid_and_flattened() {
         let table = ParamTable::defaults::<Talker>();
         let keys: Vec<_> = table.iter().map(|(k, _)| k).collect();
-        assert_eq!(keys, ["bins", "camera.frame", "camera.fx", "channels", "half", "rate_hz", "use_sim_time"]);
+        assert_eq!(
+            keys,
+            [
+                "bins",
+                "camera.frame",
+                "camera.fx",
+                "channels",
+                "half",
+                "rate_hz",
+                "use_sim_time"
+            ]
+        );
         assert_eq!(table.build::<Talker>().unwrap(), Talker::default());
     }
 }

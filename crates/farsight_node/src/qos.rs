@@ -13,7 +13,9 @@ pub fn sensor_data() -> QosProfile {
 /// Actuation commands and waypoints: reliable, keep only the newest; an old command must never be replayed.
 pub fn commands() -> QosProfile {
     QosProfile::publisher_default()
-        .reliability(Reliability::Reliable { when_full: WhenFull::Fail })
+        .reliability(Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        })
         .history(History::KeepLast { depth: 1 })
 }
 
@@ -24,5 +26,7 @@ pub fn default() -> QosProfile {
 
 /// Latched state such as goals and maps: late joiners get the last value.
 pub fn latched() -> QosProfile {
-    default().durability(Durability::TransientLocal).history(History::KeepLast { depth: 1 })
+    default()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
 }

@@ -6,7 +6,10 @@ use std::process::{Command, Output};
 
 /// The repository root (the folder holding the workspace Cargo.toml).
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repository root")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("repository root")
 }
 
 /// A file or folder under `../shared/data`, or `None` (with a message saying what is skipped) when the
@@ -16,7 +19,10 @@ pub fn shared_data(relative: &str) -> Option<PathBuf> {
     if path.exists() {
         Some(path)
     } else {
-        eprintln!("SKIP: {} is absent; this test reads real data from ../shared/data", path.display());
+        eprintln!(
+            "SKIP: {} is absent; this test reads real data from ../shared/data",
+            path.display()
+        );
         None
     }
 }
@@ -27,14 +33,21 @@ pub fn shared_data(relative: &str) -> Option<PathBuf> {
 /// `tests/netns-run`: a DDS test run outside it would send discovery traffic onto the host's network.
 pub fn isolated_dds_domain() -> u16 {
     let interfaces = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
-    let names: Vec<&str> = interfaces.lines().skip(2).filter_map(|l| l.split(':').next()).map(str::trim).collect();
+    let names: Vec<&str> = interfaces
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(str::trim)
+        .collect();
     assert!(
         std::env::var("FARSIGHT_NETNS").as_deref() == Ok("isolated") && names == ["lo"],
         "this test opens DDS and must run in its own network namespace: run it with `cargo xtask test` \
          (or prefix the command with tests/netns-run); interfaces here: {names:?}"
     );
     let domain = std::env::var("ROS_DOMAIN_ID").expect("tests/netns-run sets ROS_DOMAIN_ID");
-    domain.parse().unwrap_or_else(|_| panic!("ROS_DOMAIN_ID={domain} is not a number"))
+    domain
+        .parse()
+        .unwrap_or_else(|_| panic!("ROS_DOMAIN_ID={domain} is not a number"))
 }
 
 /// The Python interpreter of the project's venv (`FARSIGHT_PYTHON`, else `.venv/bin/python`).
@@ -59,7 +72,9 @@ pub fn peer(script: &str) -> Command {
 
 /// Runs a command to completion and panics with its stderr unless it succeeded.
 pub fn run_ok(command: &mut Command) -> Output {
-    let output = command.output().unwrap_or_else(|e| panic!("cannot start {command:?}: {e}"));
+    let output = command
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {command:?}: {e}"));
     assert!(
         output.status.success(),
         "{command:?} failed ({}):\n{}\n{}",

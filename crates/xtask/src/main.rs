@@ -1,1 +1,236 @@
-fn main() {}
+//! Project automation, so that a fresh machine needs nothing but these commands:
+//! `cargo xtask demo` runs the main job, `cargo xtask test` runs every test; both set the machine up first.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(about = "farsight project tasks")]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// Install what the tests and the demo need: the Python venv with the test peers, libonnxruntime.
+    Setup,
+    /// Lint, then run every test (each DDS test in its own network namespace).
+    Test {
+        /// Extra arguments for `cargo nextest run`, e.g. a test filter.
+        #[arg(trailing_var_arg = true)]
+        nextest_args: Vec<String>,
+    },
+    /// Build and run the demo graph (talker and listener under the launcher) in a private network namespace.
+    Demo {
+        /// How long the demo runs before it is stopped with SIGINT [s].
+        #[arg(long, default_value_t = 12)]
+        seconds: u64,
+    },
+}
+
+/// The onnxruntime release whose shared library ort (load-dynamic, api-31) loads; Debian has no package.
+const ONNXRUNTIME: &str = "1.31.1";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("repository root")
+}
+
+fn run(command: &mut Command) -> Result<()> {
+    let status = command
+        .status()
+        .with_context(|| format!("cannot start {command:?}"))?;
+    if !status.success() {
+        bail!("{command:?} failed ({status})");
+    }
+    Ok(())
+}
+
+fn venv_python() -> PathBuf {
+    root().join(".venv/bin/python")
+}
+
+/// The venv with the pinned test peers; reinstalled only when requirements.txt changed.
+fn setup_venv() -> Result<()> {
+    let root = root();
+    let requirements = root.join("tests/peers/requirements.txt");
+    let wanted = std::fs::read_to_string(&requirements).context("tests/peers/requirements.txt")?;
+    let stamp = root.join(".venv/farsight-requirements.txt");
+    if std::fs::read_to_string(&stamp).is_ok_and(|had| had == wanted) && venv_python().exists() {
+        return Ok(());
+    }
+    eprintln!(
+        "xtask: creating .venv with the Python test peers ({})",
+        requirements.display()
+    );
+    run(Command::new("python3")
+        .args(["-m", "venv"])
+        .arg(root.join(".venv")))?;
+    run(Command::new(venv_python())
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "-r",
+        ])
+        .arg(&requirements))?;
+    std::fs::write(stamp, wanted)?;
+    Ok(())
+}
+
+/// libonnxruntime from the PyPI wheel (the only place this machine may fetch it from), unpacked once.
+fn setup_onnxruntime() -> Result<PathBuf> {
+    let dir = root().join(".cache/onnxruntime");
+    let lib = dir.join(format!("libonnxruntime.so.{ONNXRUNTIME}"));
+    if lib.exists() {
+        return Ok(lib);
+    }
+    eprintln!("xtask: fetching libonnxruntime {ONNXRUNTIME} from the PyPI wheel");
+    let wheels = dir.join("wheel");
+    run(Command::new(venv_python())
+        .args([
+            "-m",
+            "pip",
+            "download",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--no-deps",
+            "--only-binary=:all:",
+        ])
+        .arg(format!("onnxruntime=={ONNXRUNTIME}"))
+        .arg("-d")
+        .arg(&wheels))?;
+    let script = format!(
+        "import glob, zipfile, shutil, sys\n\
+         wheel = glob.glob(sys.argv[1] + '/onnxruntime-*.whl')[0]\n\
+         with zipfile.ZipFile(wheel) as z, z.open('onnxruntime/capi/libonnxruntime.so.{ONNXRUNTIME}') as src, open(sys.argv[2], 'wb') as dst:\n\
+         \x20   shutil.copyfileobj(src, dst)\n"
+    );
+    run(Command::new(venv_python())
+        .arg("-c")
+        .arg(script)
+        .arg(&wheels)
+        .arg(&lib))?;
+    std::fs::remove_dir_all(&wheels)?;
+    Ok(lib)
+}
+
+/// Large FeatureMaps need socket buffers above Linux's default cap; best effort (needs root).
+fn raise_socket_buffers() {
+    for key in ["rmem_max", "wmem_max"] {
+        let path = format!("/proc/sys/net/core/{key}");
+        let current: u64 = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0);
+        if current < 64 << 20 && std::fs::write(&path, (64u64 << 20).to_string()).is_err() {
+            eprintln!(
+                "xtask: could not raise net.core.{key} to 64 MiB (not root?); FeatureMaps over ~8 MiB may stall"
+            );
+        }
+    }
+}
+
+fn setup() -> Result<PathBuf> {
+    setup_venv()?;
+    raise_socket_buffers();
+    setup_onnxruntime()
+}
+
+/// Environment shared by tests and the demo.
+fn with_env(command: &mut Command, ort: &Path) {
+    command
+        .current_dir(root())
+        .env("FARSIGHT_PYTHON", venv_python())
+        .env("ORT_DYLIB_PATH", ort)
+        .env(
+            "CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER",
+            root().join("tests/netns-run"),
+        );
+}
+
+fn test(nextest_args: Vec<String>) -> Result<()> {
+    let ort = setup()?;
+    let started = Instant::now();
+    run(Command::new("cargo")
+        .current_dir(root())
+        .args(["fmt", "--all", "--", "--check"]))?;
+    run(Command::new("cargo").current_dir(root()).args([
+        "clippy",
+        "--workspace",
+        "--all-targets",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
+    // Graph tests start the node binaries themselves; cargo builds a package's binaries only for its own tests.
+    run(Command::new("cargo")
+        .current_dir(root())
+        .args(["build", "--workspace", "--bins"]))?;
+    let mut nextest = Command::new("cargo");
+    nextest
+        .args(["nextest", "run", "--workspace", "--no-fail-fast"])
+        .args(&nextest_args);
+    with_env(&mut nextest, &ort);
+    run(&mut nextest)?;
+    eprintln!(
+        "xtask: lint and tests passed in {:.0} s",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn demo(seconds: u64) -> Result<()> {
+    let ort = setup()?;
+    run(Command::new("cargo").current_dir(root()).args([
+        "build",
+        "--release",
+        "-p",
+        "farsight",
+        "-p",
+        "farsight_demo",
+    ]))?;
+    let bin = root().join("target/release");
+    eprintln!(
+        "xtask: launching launch_specs/feature_demo.launch.yaml for {seconds} s in a private network namespace"
+    );
+    let mut launch = Command::new(root().join("tests/netns-run"));
+    launch
+        .arg("timeout")
+        .args(["--signal=INT", "--kill-after=10"])
+        .arg(seconds.to_string())
+        .arg(bin.join("farsight"));
+    launch
+        .args([
+            "launch",
+            "launch_specs/feature_demo.launch.yaml",
+            "--bin-dir",
+        ])
+        .arg(&bin);
+    with_env(&mut launch, &ort);
+    let status = launch.status()?;
+    // `timeout` exits 124 after it sent SIGINT, which is how the demo is meant to end.
+    if !(status.success() || status.code() == Some(124)) {
+        bail!("the demo graph failed ({status})");
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().task {
+        Task::Setup => {
+            setup().map(|ort| eprintln!("xtask: ready (ORT_DYLIB_PATH={})", ort.display()))
+        }
+        Task::Test { nextest_args } => test(nextest_args),
+        Task::Demo { seconds } => demo(seconds),
+    }
+}
