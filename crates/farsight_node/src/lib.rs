@@ -345,10 +345,11 @@ pub async fn shutdown_signal() {
 }
 
 fn init_logging(level: tracing::Level) {
-    // RustDDS warns on every datagram over 1500 B; those are normal for large messages.
+    // RustDDS warns on every datagram over 1500 B (normal for large messages); ros2-client logs each topic
+    // it creates at info. Neither is news to the operator.
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
         tracing_subscriber::EnvFilter::new(format!(
-            "{level},rustdds=warn,rustdds::network::udp_sender=error"
+            "{level},ros2_client=warn,rustdds=warn,rustdds::network::udp_sender=error"
         ))
     });
     // No colour codes when stderr is a pipe (the launcher prefixes and forwards each line).
