@@ -1,0 +1,254 @@
+//! Truncated and malformed bags end in one error that names the file and what is wrong, after every
+//! message that could be read; nothing stops silently.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use farsight_bag::{BagError, BagMessage, BagReader, BagWriter};
+use farsight_msgs::sensor_msgs::msg::Imu;
+
+/// A finished bag of `n` IMU messages, several zstd chunks long.
+fn imu_bag(dir: &Path, n: u32) -> Vec<Vec<u8>> {
+    let mut writer = BagWriter::create(dir).unwrap();
+    let mut written = Vec::new();
+    for i in 0..n {
+        let mut imu = Imu::default();
+        imu.header.stamp.sec = i as i32;
+        // Values that do not compress away, so the file holds several chunks.
+        imu.linear_acceleration.x = (f64::from(i) * 0.7).sin();
+        imu.angular_velocity_covariance = [f64::from(i).sqrt(); 9];
+        writer
+            .write("/imu/data", u64::from(i) * 10_000_000, &imu)
+            .unwrap();
+        written.push(farsight_msgs::to_cdr(&imu).unwrap());
+    }
+    writer.finish().unwrap();
+    written
+}
+
+fn read_until_error(path: &Path) -> (Vec<BagMessage>, Vec<BagError>) {
+    let bag = BagReader::open(path).unwrap();
+    let (mut ok, mut errors) = (Vec::new(), Vec::new());
+    for item in bag.messages() {
+        match item {
+            Ok(msg) => {
+                assert!(errors.is_empty(), "a message came after the error");
+                ok.push(msg);
+            }
+            Err(e) => errors.push(e),
+        }
+    }
+    (ok, errors)
+}
+
+fn cut(path: &Path, keep: u64) {
+    let file = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    file.set_len(keep).unwrap();
+}
+
+#[test]
+fn a_file_cut_mid_chunk_yields_what_precedes_the_cut_then_names_file_and_progress() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("cut");
+    let written = imu_bag(&dir, 12_000);
+    let mcap = dir.join("cut_0.mcap");
+    let size = std::fs::metadata(&mcap).unwrap().len();
+    cut(&mcap, size * 55 / 100);
+
+    let (read, errors) = read_until_error(&dir);
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        read.len() > 1000 && read.len() < written.len(),
+        "{} of {} read",
+        read.len(),
+        written.len()
+    );
+    for (i, msg) in read.iter().enumerate() {
+        assert_eq!(msg.data, written[i], "message {i} before the cut");
+        assert_eq!(msg.log_time, i as u64 * 10_000_000);
+    }
+    match &errors[0] {
+        BagError::Mcap {
+            path,
+            messages,
+            offset,
+            size: total,
+            ..
+        } => {
+            assert_eq!(path, &mcap);
+            assert_eq!(*messages as usize, read.len());
+            assert_eq!(*total, size * 55 / 100);
+            assert_eq!(
+                *offset, *total,
+                "the reader got to the end of what is there"
+            );
+        }
+        other => panic!("expected the MCAP error, got {other}"),
+    }
+    let text = errors[0].to_string();
+    assert!(
+        text.contains("cut_0.mcap") && text.contains(&format!("after {} messages", read.len())),
+        "{text}"
+    );
+
+    // The lone file reads the same way.
+    let (alone, errors) = read_until_error(&mcap);
+    assert_eq!((alone.len(), errors.len()), (read.len(), 1));
+}
+
+#[test]
+fn a_file_cut_in_its_summary_yields_every_message_then_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("tail");
+    let written = imu_bag(&dir, 500);
+    let mcap = dir.join("tail_0.mcap");
+    let size = std::fs::metadata(&mcap).unwrap().len();
+    cut(&mcap, size - 40);
+    let (read, errors) = read_until_error(&dir);
+    assert_eq!(read.len(), written.len());
+    assert_eq!(errors.len(), 1);
+    assert!(
+        errors[0].to_string().contains("tail_0.mcap"),
+        "{}",
+        errors[0]
+    );
+}
+
+#[test]
+fn missing_metadata_or_listed_file_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    imu_bag(&dir, 10);
+    let metadata = dir.join("metadata.yaml");
+    let text = std::fs::read_to_string(&metadata).unwrap();
+
+    std::fs::write(&metadata, text.replace("bag_0.mcap", "bag_1.mcap")).unwrap();
+    let err = BagReader::open(&dir).unwrap_err().to_string();
+    assert!(
+        err.contains("metadata.yaml") && err.contains("bag_1.mcap") && err.contains("missing"),
+        "{err}"
+    );
+
+    std::fs::write(
+        &metadata,
+        text.replace("message_count: 10", "message_count: 11"),
+    )
+    .unwrap();
+    let bag = BagReader::open(&dir).unwrap();
+    let items: Vec<_> = bag.messages().collect();
+    assert_eq!(items.iter().filter(|m| m.is_ok()).count(), 10);
+    let err = items.last().unwrap().as_ref().unwrap_err().to_string();
+    assert!(err.contains("/imu/data: 11 promised, 10 read"), "{err}");
+
+    std::fs::write(
+        &metadata,
+        text.replace("storage_identifier: mcap", "storage_identifier: sqlite3"),
+    )
+    .unwrap();
+    let err = BagReader::open(&dir).unwrap_err().to_string();
+    assert!(
+        err.contains("metadata.yaml") && err.contains("sqlite3"),
+        "{err}"
+    );
+
+    std::fs::remove_file(&metadata).unwrap();
+    let err = BagReader::open(&dir).unwrap_err().to_string();
+    assert!(
+        err.contains("metadata.yaml") && err.contains("missing"),
+        "{err}"
+    );
+}
+
+/// An MCAP file written with the mcap crate directly, so that it can break rosbag2's rules.
+fn raw_mcap(path: &Path, profile: &str, encoding: &str, chunked: bool) -> PathBuf {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .profile(profile)
+        .use_chunks(chunked)
+        .compression(None)
+        .create(file)
+        .unwrap();
+    let schema = w
+        .add_schema("sensor_msgs/msg/Imu", "ros2msg", b"std_msgs/Header header")
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/imu/data", encoding, &BTreeMap::new())
+        .unwrap();
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: 0,
+        log_time: 1,
+        publish_time: 1,
+    };
+    w.write_to_known_channel(&header, b"MARKERPAYLOAD").unwrap();
+    w.finish().unwrap();
+    path.to_path_buf()
+}
+
+#[test]
+fn foreign_profile_and_encoding_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let err = BagReader::open(raw_mcap(&tmp.path().join("p.mcap"), "", "cdr", true))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("p.mcap") && err.contains("profile") && err.contains("ros2"),
+        "{err}"
+    );
+    let err = BagReader::open(raw_mcap(&tmp.path().join("e.mcap"), "ros2", "json", true))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("e.mcap") && err.contains("/imu/data") && err.contains("json"),
+        "{err}"
+    );
+}
+
+/// Replaces the first occurrence of `find` in the file.
+fn patch(path: &Path, find: &[u8], replace: &[u8]) {
+    let mut bytes = std::fs::read(path).unwrap();
+    let at = bytes
+        .windows(find.len())
+        .position(|w| w == find)
+        .expect("pattern in file");
+    bytes[at..at + replace.len()].copy_from_slice(replace);
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn unknown_channel_and_schema_ids_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Message record: channel id (u16), sequence (u32), two u64 times, then the payload.
+    let path = raw_mcap(&tmp.path().join("c.mcap"), "ros2", "cdr", false);
+    let mut before = 1u16.to_le_bytes().to_vec();
+    before.extend([0; 4]);
+    before.extend(1u64.to_le_bytes());
+    before.extend(1u64.to_le_bytes());
+    before.extend(b"MARKER");
+    let mut after = before.clone();
+    after[..2].copy_from_slice(&99u16.to_le_bytes());
+    patch(&path, &before, &after);
+    let (read, errors) = read_until_error(&path);
+    assert!(read.is_empty());
+    let text = errors[0].to_string();
+    assert!(
+        text.contains("c.mcap") && text.contains("unknown channel id 99"),
+        "{text}"
+    );
+
+    // Channel record: id (u16), schema id (u16), then the topic as u32 length and bytes.
+    let path = raw_mcap(&tmp.path().join("s.mcap"), "ros2", "cdr", false);
+    let topic = b"/imu/data";
+    let mut before = vec![1, 0, 1, 0];
+    before.extend((topic.len() as u32).to_le_bytes());
+    before.extend(topic);
+    let mut after = before.clone();
+    after[2..4].copy_from_slice(&77u16.to_le_bytes());
+    patch(&path, &before, &after);
+    let (_, errors) = read_until_error(&path);
+    let text = errors[0].to_string();
+    assert!(
+        text.contains("s.mcap") && text.contains("unknown schema id 77"),
+        "{text}"
+    );
+}
