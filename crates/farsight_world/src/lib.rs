@@ -4,11 +4,17 @@
 //! covers `[x0 + col·res, x0 + (col+1)·res) × [y0 + row·res, y0 + (row+1)·res)`, rows going north.
 //! Nothing in the deployed graph or the label pipeline may read the true cost map: it is for evaluation only.
 
+mod cover;
+pub mod dem;
+pub mod generate;
 mod grid;
 mod material;
+mod noise;
+pub mod products;
 mod trees;
 pub mod truth;
 
+pub use generate::{GeneratedWorld, TrailNetwork, WorldParams, generate};
 pub use grid::Grid;
 pub use material::Material;
 pub use trees::{Tree, TreeIndex};

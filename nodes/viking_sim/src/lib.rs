@@ -1,0 +1,5 @@
+//! viking_sim's pure core: the world, the vehicle and its sensors stepped in integer simulation time,
+//! producing exactly the messages of the real bridge and sensors. `main.rs` is its ROS shell.
+
+pub mod params;
+pub mod schedule;

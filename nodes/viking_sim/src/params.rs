@@ -1,0 +1,78 @@
+//! viking_sim's parameters (`params/viking_sim.yaml`).
+
+use farsight_node::{Invalid, NodeParams, ensure};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimParams {
+    /// Course file (world, start, goal); empty = a procedural world from `world_seed`, start at its centre.
+    pub course: String,
+    pub world_seed: i64,
+    /// `realtime`, `fast` (`speed_factor` × real time, 0 = as fast as possible) or `lockstep` (the world
+    /// advances only after the graph answered the last camera frame with a command).
+    pub time_mode: String,
+    pub speed_factor: f64,
+    /// Physics step rate; every sensor rate must divide it.
+    pub step_hz: i64,
+    pub imu_hz: i64,
+    pub odom_hz: i64,
+    pub gps_hz: i64,
+    pub camera_hz: i64,
+    pub lidar_hz: i64,
+    /// Camera resolution: `1024x544` (TartanDrive 2.0), `512x272` or `256x136` (intrinsics scaled).
+    pub camera: String,
+    /// Lockstep: how long to wait for the graph's answer before counting it as no command [s, wall time].
+    pub lockstep_timeout_s: f64,
+    /// Seed of the sensor noise (IMU vibration, GPS).
+    pub noise_seed: i64,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            course: String::new(),
+            world_seed: 7,
+            time_mode: "realtime".into(),
+            speed_factor: 1.0,
+            step_hz: 100,
+            imu_hz: 100,
+            odom_hz: 50,
+            gps_hz: 10,
+            camera_hz: 10,
+            lidar_hz: 10,
+            camera: "512x272".into(),
+            lockstep_timeout_s: 10.0,
+            noise_seed: 1,
+        }
+    }
+}
+
+pub const CAMERAS: [&str; 3] = ["1024x544", "512x272", "256x136"];
+
+impl NodeParams for SimParams {
+    fn validate(&self) -> Result<(), Invalid> {
+        ensure(["realtime", "fast", "lockstep"].contains(&self.time_mode.as_str()), "time_mode", "realtime, fast or lockstep")?;
+        ensure(self.speed_factor >= 0.0 && self.speed_factor.is_finite(), "speed_factor", "a finite factor >= 0 (0 = as fast as possible)")?;
+        ensure((10..=1000).contains(&self.step_hz), "step_hz", "10..=1000 Hz")?;
+        for (key, hz) in [("imu_hz", self.imu_hz), ("odom_hz", self.odom_hz), ("gps_hz", self.gps_hz), ("camera_hz", self.camera_hz), ("lidar_hz", self.lidar_hz)] {
+            ensure(hz >= 1 && hz <= self.step_hz && self.step_hz % hz == 0, key, format!("a rate in Hz that divides step_hz = {}", self.step_hz))?;
+        }
+        ensure(CAMERAS.contains(&self.camera.as_str()), "camera", CAMERAS.join(", "))?;
+        ensure(self.lockstep_timeout_s > 0.0, "lockstep_timeout_s", "> 0 s")?;
+        ensure(self.world_seed >= 0 && self.noise_seed >= 0, "world_seed", "seeds >= 0")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_rates_must_divide_the_step() {
+        SimParams::default().validate().unwrap();
+        let bad = SimParams { camera_hz: 30, ..Default::default() };
+        assert_eq!(bad.validate().unwrap_err().key, "camera_hz");
+        let bad = SimParams { time_mode: "slow".into(), ..Default::default() };
+        assert_eq!(bad.validate().unwrap_err().allowed, "realtime, fast or lockstep");
+    }
+}
