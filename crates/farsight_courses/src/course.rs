@@ -2,26 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
+pub use farsight_world::Pose2;
 use farsight_world::dem::{DemOptions, load_world};
 use farsight_world::{World, WorldParams, generate};
 use serde::{Deserialize, Serialize};
 
 /// The paper's goal radius.
 pub const DEFAULT_GOAL_TOLERANCE_M: f64 = 5.0;
-
-/// A planar pose in the world's ENU frame; yaw is counter-clockwise from east.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Pose2 {
-    pub x: f64,
-    pub y: f64,
-    pub yaw: f64,
-}
-
-impl Pose2 {
-    pub fn xy(&self) -> [f64; 2] {
-        [self.x, self.y]
-    }
-}
 
 /// A goal position in ENU.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

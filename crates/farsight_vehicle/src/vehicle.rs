@@ -6,6 +6,7 @@
 //! times, never on how the caller slices `advance_to`: the lockstep test's bit-identical replays rest on that.
 
 use crate::params::{Checker, InvalidParams};
+pub use farsight_world::Pose2;
 use farsight_world::{Material, World};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -102,15 +103,6 @@ pub struct DriveCommand {
     pub speed: f64,
     /// Acceleration magnitude (speeding up or braking) [m/s²]; 0 means the actuator's limits.
     pub acceleration: f64,
-}
-
-/// A planar pose in the world's ENU frame: where to put the vehicle; height and tilt come from the ground.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Pose2 {
-    pub x: f64,
-    pub y: f64,
-    /// Counter-clockwise from east [rad].
-    pub yaw: f64,
 }
 
 /// Why the ground under the wheels is lethal.

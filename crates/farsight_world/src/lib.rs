@@ -27,6 +27,21 @@ pub struct GeoOrigin {
     pub altitude_m: f64,
 }
 
+/// A planar pose in the world's ENU frame (yaw counter-clockwise from east [rad]): where a vehicle is put;
+/// its height and tilt come from the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Pose2 {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+}
+
+impl Pose2 {
+    pub fn xy(&self) -> [f64; 2] {
+        [self.x, self.y]
+    }
+}
+
 /// Everything the simulator knows about the ground.
 #[derive(Debug, Clone)]
 pub struct World {
