@@ -417,7 +417,11 @@ impl Context<'_> {
             ParamValue::Bool(b) => b.to_string(),
             ParamValue::Int(i) => i.to_string(),
             ParamValue::Float(f) => format!("{f:?}"),
-            ParamValue::Text(t) if top_level => substitute(t, &scope)?,
+            // An empty string must still arrive as a string: bare `name:=` is not YAML at all.
+            ParamValue::Text(t) if top_level => match substitute(t, &scope)? {
+                empty if empty.is_empty() => "''".to_owned(),
+                text => text,
+            },
             ParamValue::Text(t) => {
                 let t = substitute(t, &scope)?;
                 format!("\"{}\"", t.replace('\\', "\\\\").replace('"', "\\\""))

@@ -440,6 +440,7 @@ fn ros2args_reads_the_command_line_back() {
     - {name: enabled, value: true}
     - {name: rate_hz, value: "10.0"}
     - {name: frame, value: base_link}
+    - {name: course, value: ""}
     - {name: names, value: ["a", "b c"]}
     remap:
     - {from: /features, to: /radio/features}
@@ -473,6 +474,11 @@ fn ros2args_reads_the_command_line_back() {
     assert_eq!(param("enabled").as_bool(), Some(true));
     assert_eq!(param("rate_hz").as_f64(), Some(10.0));
     assert_eq!(param("frame").as_str(), Some("base_link"));
+    assert_eq!(
+        param("course").as_str(),
+        Some(""),
+        "an empty string stays a string"
+    );
     let names: Vec<_> = param("names")
         .as_vec()
         .unwrap()

@@ -51,15 +51,45 @@ pub const CAMERAS: [&str; 3] = ["1024x544", "512x272", "256x136"];
 
 impl NodeParams for SimParams {
     fn validate(&self) -> Result<(), Invalid> {
-        ensure(["realtime", "fast", "lockstep"].contains(&self.time_mode.as_str()), "time_mode", "realtime, fast or lockstep")?;
-        ensure(self.speed_factor >= 0.0 && self.speed_factor.is_finite(), "speed_factor", "a finite factor >= 0 (0 = as fast as possible)")?;
-        ensure((10..=1000).contains(&self.step_hz), "step_hz", "10..=1000 Hz")?;
-        for (key, hz) in [("imu_hz", self.imu_hz), ("odom_hz", self.odom_hz), ("gps_hz", self.gps_hz), ("camera_hz", self.camera_hz), ("lidar_hz", self.lidar_hz)] {
-            ensure(hz >= 1 && hz <= self.step_hz && self.step_hz % hz == 0, key, format!("a rate in Hz that divides step_hz = {}", self.step_hz))?;
+        ensure(
+            ["realtime", "fast", "lockstep"].contains(&self.time_mode.as_str()),
+            "time_mode",
+            "realtime, fast or lockstep",
+        )?;
+        ensure(
+            self.speed_factor >= 0.0 && self.speed_factor.is_finite(),
+            "speed_factor",
+            "a finite factor >= 0 (0 = as fast as possible)",
+        )?;
+        ensure(
+            (10..=1000).contains(&self.step_hz),
+            "step_hz",
+            "10..=1000 Hz",
+        )?;
+        for (key, hz) in [
+            ("imu_hz", self.imu_hz),
+            ("odom_hz", self.odom_hz),
+            ("gps_hz", self.gps_hz),
+            ("camera_hz", self.camera_hz),
+            ("lidar_hz", self.lidar_hz),
+        ] {
+            ensure(
+                hz >= 1 && hz <= self.step_hz && self.step_hz % hz == 0,
+                key,
+                format!("a rate in Hz that divides step_hz = {}", self.step_hz),
+            )?;
         }
-        ensure(CAMERAS.contains(&self.camera.as_str()), "camera", CAMERAS.join(", "))?;
+        ensure(
+            CAMERAS.contains(&self.camera.as_str()),
+            "camera",
+            CAMERAS.join(", "),
+        )?;
         ensure(self.lockstep_timeout_s > 0.0, "lockstep_timeout_s", "> 0 s")?;
-        ensure(self.world_seed >= 0 && self.noise_seed >= 0, "world_seed", "seeds >= 0")
+        ensure(
+            self.world_seed >= 0 && self.noise_seed >= 0,
+            "world_seed",
+            "seeds >= 0",
+        )
     }
 }
 
@@ -70,9 +100,18 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_rates_must_divide_the_step() {
         SimParams::default().validate().unwrap();
-        let bad = SimParams { camera_hz: 30, ..Default::default() };
+        let bad = SimParams {
+            camera_hz: 30,
+            ..Default::default()
+        };
         assert_eq!(bad.validate().unwrap_err().key, "camera_hz");
-        let bad = SimParams { time_mode: "slow".into(), ..Default::default() };
-        assert_eq!(bad.validate().unwrap_err().allowed, "realtime, fast or lockstep");
+        let bad = SimParams {
+            time_mode: "slow".into(),
+            ..Default::default()
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().allowed,
+            "realtime, fast or lockstep"
+        );
     }
 }

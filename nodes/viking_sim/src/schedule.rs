@@ -5,12 +5,12 @@
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
     pub step_ns: i64,
-    periods: [u64; Output::COUNT],
+    periods: [u64; Stream::COUNT],
 }
 
 /// What the simulator can publish.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Output {
+pub enum Stream {
     Clock,
     Imu,
     Odometry,
@@ -19,22 +19,34 @@ pub enum Output {
     Lidar,
 }
 
-impl Output {
+impl Stream {
     const COUNT: usize = 6;
-    const ALL: [Output; Output::COUNT] = [Output::Clock, Output::Imu, Output::Odometry, Output::Gps, Output::Camera, Output::Lidar];
+    const ALL: [Stream; Stream::COUNT] = [
+        Stream::Clock,
+        Stream::Imu,
+        Stream::Odometry,
+        Stream::Gps,
+        Stream::Camera,
+        Stream::Lidar,
+    ];
 }
 
 impl Schedule {
-    /// `rates_hz` in the order of [`Output`]; each rate must divide the step rate (checked by the
+    /// `rates_hz` in the order of [`Stream`]; each rate must divide the step rate (checked by the
     /// parameters), so the schedule never drifts.
-    pub fn new(step_hz: u32, rates_hz: [u32; Output::COUNT]) -> Self {
+    pub fn new(step_hz: u32, rates_hz: [u32; Stream::COUNT]) -> Self {
         let periods = rates_hz.map(|r| u64::from(step_hz / r.max(1)).max(1));
-        Self { step_ns: 1_000_000_000 / i64::from(step_hz), periods }
+        Self {
+            step_ns: 1_000_000_000 / i64::from(step_hz),
+            periods,
+        }
     }
 
     /// The outputs due at step `k` (step 0 publishes everything).
-    pub fn due(&self, k: u64) -> impl Iterator<Item = Output> + '_ {
-        Output::ALL.into_iter().filter(move |o| k % self.periods[*o as usize] == 0)
+    pub fn due(&self, k: u64) -> impl Iterator<Item = Stream> + '_ {
+        Stream::ALL
+            .into_iter()
+            .filter(move |o| k.is_multiple_of(self.periods[*o as usize]))
     }
 
     /// Simulation time of step `k` [ns].
@@ -50,7 +62,7 @@ mod tests {
     #[test]
     fn rates_over_one_second() {
         let s = Schedule::new(100, [100, 100, 50, 10, 10, 10]);
-        let mut counts = [0; Output::COUNT];
+        let mut counts = [0; Stream::COUNT];
         for k in 0..100 {
             for o in s.due(k) {
                 counts[o as usize] += 1;

@@ -1,0 +1,185 @@
+//! viking_sim's ROS shell: publishes the simulated Viking's sensors on the real drivers' topics and drives it
+//! from `/viking/cmd`, in real time, faster than real time, or in lockstep with the graph.
+
+use std::time::{Duration, Instant};
+
+use farsight_msgs::{
+    ackermann_msgs::msg::AckermannDriveStamped,
+    nav_msgs::msg::Odometry,
+    rosgraph_msgs::msg::Clock,
+    sensor_msgs::msg::{CameraInfo, Image, Imu, NavSatFix, PointCloud2},
+};
+use farsight_node::{Shell, qos, system_now_ns};
+use farsight_vehicle::EventKind;
+use ros2_client::{Publisher, Subscription};
+use viking_sim::{Output, Scenario, Sim, SimParams};
+
+struct Publishers {
+    clock: Publisher<Clock>,
+    imu: Publisher<Imu>,
+    odom: Publisher<Odometry>,
+    gps: Publisher<NavSatFix>,
+    image: Publisher<Image>,
+    info: Publisher<CameraInfo>,
+    lidar: Publisher<PointCloud2>,
+}
+
+impl Publishers {
+    fn new(shell: &mut Shell<SimParams>) -> Result<Self, farsight_node::ShellError> {
+        Ok(Self {
+            clock: shell.publisher("/clock", qos::sensor_data())?,
+            imu: shell.publisher("/imu/data", qos::sensor_data())?,
+            odom: shell.publisher("/odom", qos::sensor_data())?,
+            gps: shell.publisher("/gps/fix", qos::sensor_data())?,
+            image: shell.publisher("/camera/image_raw", qos::sensor_data())?,
+            info: shell.publisher("/camera/camera_info", qos::sensor_data())?,
+            lidar: shell.publisher("/lidar/points", qos::sensor_data())?,
+        })
+    }
+
+    /// Publishes one output and returns its topic. A sample the transport refuses (reliable send window full,
+    /// which sensor-data QoS never is) is dropped: the next one is due within milliseconds.
+    async fn publish(&self, output: Output) -> &'static str {
+        let (topic, sent) = match output {
+            Output::Clock(m) => ("/clock", self.clock.async_publish(m).await.is_ok()),
+            Output::Imu(m) => ("/imu/data", self.imu.async_publish(m).await.is_ok()),
+            Output::Odometry(m) => ("/odom", self.odom.async_publish(*m).await.is_ok()),
+            Output::Gps(m) => ("/gps/fix", self.gps.async_publish(m).await.is_ok()),
+            Output::Camera(image, info) => {
+                let info_sent = self.info.async_publish(info).await.is_ok();
+                (
+                    "/camera/image_raw",
+                    self.image.async_publish(image).await.is_ok() && info_sent,
+                )
+            }
+            Output::Lidar(m) => ("/lidar/points", self.lidar.async_publish(m).await.is_ok()),
+        };
+        if !sent {
+            tracing::debug!("a sample on {topic} was not sent");
+        }
+        topic
+    }
+}
+
+fn apply(sim: &mut Sim, cmd: &AckermannDriveStamped) {
+    if let Err(e) = sim.command(cmd) {
+        tracing::warn!("{e}");
+    }
+}
+
+/// How often a lockstep frame is sent again while its answer is missing (the frame or the answer may have
+/// been lost, or the graph is still starting).
+const RESEND: Duration = Duration::from_millis(500);
+
+/// Lockstep: waits (wall time) for the graph's answer to `frame`: a command stamped at or after it, applied
+/// at the frame's time. Older commands (answers to frames sent again) are dropped, so what the vehicle does
+/// depends only on the answers, never on when they arrived. Without an answer within `timeout` the world
+/// goes on (and the watchdog stops the vehicle).
+async fn await_answer(
+    sim: &mut Sim,
+    publishers: &Publishers,
+    commands: &Subscription<AckermannDriveStamped>,
+    frame: &Output,
+    timeout: Duration,
+) {
+    let Output::Camera(image, _) = frame else {
+        return;
+    };
+    let frame_ns =
+        i64::from(image.header.stamp.sec) * 1_000_000_000 + i64::from(image.header.stamp.nanosec);
+    let deadline = tokio::time::Instant::now() + timeout;
+    loop {
+        let resend = (tokio::time::Instant::now() + RESEND).min(deadline);
+        match tokio::time::timeout_at(resend, commands.async_take()).await {
+            Ok(Ok((cmd, _))) => {
+                let stamp = i64::from(cmd.header.stamp.sec) * 1_000_000_000
+                    + i64::from(cmd.header.stamp.nanosec);
+                if stamp >= frame_ns {
+                    apply(sim, &cmd);
+                    return;
+                }
+            }
+            Ok(Err(e)) => tracing::warn!("undecodable /viking/cmd: {e:?}"),
+            Err(_) if tokio::time::Instant::now() >= deadline => {
+                tracing::warn!(
+                    "lockstep: no answer to the frame at {:.2} s within {timeout:?}; advancing without one",
+                    frame_ns as f64 * 1e-9
+                );
+                return;
+            }
+            Err(_) => {
+                publishers.publish(frame.clone()).await;
+            }
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    farsight_node::run("viking_sim", |mut shell: Shell<SimParams>| async move {
+        let params = shell.params.borrow().clone();
+        let scenario =
+            tokio::task::block_in_place(|| Scenario::procedural(params.world_seed as u64))?;
+        let mut sim = Sim::new(&params, &scenario)?;
+        let publishers = Publishers::new(&mut shell)?;
+        let commands =
+            shell.subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())?;
+        let lockstep = params.time_mode == "lockstep";
+        let pace = match params.time_mode.as_str() {
+            "realtime" => Some(1.0),
+            "fast" if params.speed_factor > 0.0 => Some(params.speed_factor),
+            _ => None,
+        };
+        tracing::info!(
+            "world {} ({:.0}×{:.0} m), start ({:.1}, {:.1}), {} mode",
+            params.world_seed,
+            scenario.world.heights.size_m()[0],
+            scenario.world.heights.size_m()[1],
+            scenario.start.x,
+            scenario.start.y,
+            params.time_mode
+        );
+        let started = Instant::now();
+        loop {
+            let outputs = tokio::task::block_in_place(|| sim.outputs());
+            let frame = outputs
+                .iter()
+                .find(|o| matches!(o, Output::Camera(..)))
+                .filter(|_| lockstep)
+                .cloned();
+            for output in outputs {
+                let topic = publishers.publish(output).await;
+                shell
+                    .diagnostics
+                    .lock()
+                    .expect("diagnostics")
+                    .on_output(topic, system_now_ns());
+            }
+            // In lockstep, commands count only as answers to frames (below).
+            while !lockstep && let Ok(Some((cmd, _))) = commands.take() {
+                apply(&mut sim, &cmd);
+            }
+            if let Some(frame) = frame {
+                let timeout = Duration::from_secs_f64(params.lockstep_timeout_s);
+                await_answer(&mut sim, &publishers, &commands, &frame, timeout).await;
+            }
+            for event in sim.advance() {
+                match event.kind {
+                    EventKind::WatchdogTripped => {
+                        tracing::info!("no command for 0.25 s: braking to a stop")
+                    }
+                    EventKind::EnteredLethal(why) => {
+                        tracing::warn!("entered lethal ground: {why:?}")
+                    }
+                    EventKind::MapEdge => tracing::warn!("stopped at the map edge"),
+                    _ => {}
+                }
+            }
+            if let Some(factor) = pace {
+                let due = started + sim.time().div_f64(factor);
+                tokio::time::sleep_until(due.into()).await;
+            } else {
+                tokio::task::yield_now().await;
+            }
+        }
+    })
+}

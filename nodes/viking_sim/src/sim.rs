@@ -1,0 +1,225 @@
+//! The simulation loop's pure core: commands in, the world stepped in whole steps of integer time, and the
+//! messages due at each step out. The same commands at the same steps give bit-identical outputs.
+
+use std::time::Duration;
+
+use farsight_msgs::{
+    ackermann_msgs::msg::AckermannDriveStamped,
+    nav_msgs::msg::Odometry,
+    rosgraph_msgs::msg::Clock,
+    sensor_msgs::msg::{CameraInfo, Image, Imu as ImuMsg, NavSatFix, PointCloud2},
+};
+use farsight_sensors::{Camera, Intrinsics, Lidar, Pose, Scene, point_cloud2};
+use farsight_vehicle::{
+    DriveCommand, Gps, GpsParams, Imu, ImuParams, OdometryParams, Vehicle, VehicleEvent,
+    VehicleParams, VehicleState,
+};
+
+use crate::messages::{self, CAMERA_OPTICAL, LIDAR_LINK};
+use crate::params::SimParams;
+use crate::scenario::Scenario;
+use crate::schedule::{Schedule, Stream};
+
+/// One message the simulator publishes.
+#[derive(Debug, Clone)]
+pub enum Output {
+    Clock(Clock),
+    Imu(ImuMsg),
+    /// Boxed: odometry's two 6×6 covariances would make every other output as large.
+    Odometry(Box<Odometry>),
+    Gps(NavSatFix),
+    Camera(Image, CameraInfo),
+    Lidar(PointCloud2),
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("vehicle: {0}")]
+    Vehicle(String),
+    #[error("/viking/cmd: {0}")]
+    Command(String),
+}
+
+/// The simulated Viking in its world.
+pub struct Sim {
+    schedule: Schedule,
+    scene: Scene,
+    vehicle: Vehicle,
+    imu: Imu,
+    gps: Gps,
+    odometry: OdometryParams,
+    camera: Camera,
+    lidar: Lidar,
+    step: u64,
+}
+
+fn camera_for(name: &str) -> Camera {
+    let factor = match name {
+        "1024x544" => 1,
+        "256x136" => 4,
+        _ => 2,
+    };
+    Camera {
+        intrinsics: Intrinsics::tartan_drive().downscaled(factor),
+        ..Camera::default()
+    }
+}
+
+impl Sim {
+    pub fn new(params: &SimParams, scenario: &Scenario) -> Result<Self, SimError> {
+        let rates = [
+            params.step_hz,
+            params.imu_hz,
+            params.odom_hz,
+            params.gps_hz,
+            params.camera_hz,
+            params.lidar_hz,
+        ]
+        .map(|r| r as u32);
+        let schedule = Schedule::new(rates[0], rates);
+        let world = scenario.world.clone();
+        let vehicle = Vehicle::new(
+            VehicleParams::default(),
+            &world,
+            scenario.start,
+            Duration::ZERO,
+        )
+        .map_err(|e| SimError::Vehicle(e.to_string()))?;
+        let seed = params.noise_seed as u64;
+        let imu = Imu::new(
+            ImuParams {
+                rate_hz: params.imu_hz as f64,
+                ..Default::default()
+            },
+            seed,
+        )
+        .map_err(|e| SimError::Vehicle(e.to_string()))?;
+        let gps = Gps::new(
+            GpsParams {
+                rate_hz: params.gps_hz as f64,
+                ..Default::default()
+            },
+            world.origin,
+            seed + 1,
+        )
+        .map_err(|e| SimError::Vehicle(e.to_string()))?;
+        Ok(Self {
+            schedule,
+            scene: Scene::new(world),
+            vehicle,
+            imu,
+            gps,
+            odometry: OdometryParams::default(),
+            camera: camera_for(&params.camera),
+            lidar: Lidar::default(),
+            step: 0,
+        })
+    }
+
+    pub fn time(&self) -> Duration {
+        Duration::from_nanos(self.schedule.time_ns(self.step) as u64)
+    }
+
+    pub fn state(&self) -> &VehicleState {
+        self.vehicle.state()
+    }
+
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// A drive command, taking effect now. A command with a non-finite field is refused whole, naming the
+    /// field, so the watchdog stops the vehicle rather than it driving on garbage.
+    pub fn command(&mut self, msg: &AckermannDriveStamped) -> Result<(), SimError> {
+        let d = &msg.drive;
+        for (name, value) in [
+            ("steering_angle", d.steering_angle),
+            ("steering_angle_velocity", d.steering_angle_velocity),
+            ("speed", d.speed),
+            ("acceleration", d.acceleration),
+        ] {
+            if !value.is_finite() {
+                return Err(SimError::Command(format!(
+                    "drive.{name} is {value}; command ignored"
+                )));
+            }
+        }
+        let command = DriveCommand {
+            steering_angle: f64::from(d.steering_angle),
+            steering_angle_velocity: f64::from(d.steering_angle_velocity.abs()),
+            speed: f64::from(d.speed),
+            acceleration: f64::from(d.acceleration.abs()),
+        };
+        self.vehicle
+            .command(command, self.time())
+            .map_err(|e| SimError::Command(e.to_string()))
+    }
+
+    /// The messages due now (at step 0: everything), without advancing.
+    pub fn outputs(&mut self) -> Vec<Output> {
+        let now = self.time();
+        let due: Vec<Stream> = self.schedule.due(self.step).collect();
+        let state = *self.vehicle.state();
+        due.into_iter()
+            .map(|stream| self.output(stream, now, &state))
+            .collect()
+    }
+
+    /// Advances one step; returns what happened to the vehicle on the way.
+    pub fn advance(&mut self) -> Vec<VehicleEvent> {
+        self.step += 1;
+        let until = self.time();
+        self.vehicle.advance_to(self.scene.world(), until)
+    }
+
+    fn output(&mut self, stream: Stream, now: Duration, state: &VehicleState) -> Output {
+        let pose = Pose::new(
+            state.x,
+            state.y,
+            state.z,
+            state.roll,
+            state.pitch,
+            state.yaw,
+        );
+        match stream {
+            Stream::Clock => Output::Clock(Clock {
+                clock: messages::time(now),
+            }),
+            Stream::Imu => Output::Imu(messages::imu(&self.imu.sample(state))),
+            Stream::Odometry => {
+                Output::Odometry(Box::new(messages::odometry(&self.odometry.reading(state))))
+            }
+            Stream::Gps => Output::Gps(messages::nav_sat_fix(&self.gps.sample(state))),
+            Stream::Camera => {
+                let frame = self.camera.render(&self.scene, &pose);
+                let header = messages::header(now, CAMERA_OPTICAL);
+                let k = self.camera.intrinsics;
+                let info = CameraInfo {
+                    header: header.clone(),
+                    height: k.height,
+                    width: k.width,
+                    distortion_model: "plumb_bob".into(),
+                    d: vec![0.0; 5],
+                    k: k.k(),
+                    r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                    p: k.p(),
+                    ..Default::default()
+                };
+                let image = Image {
+                    header,
+                    height: frame.height,
+                    width: frame.width,
+                    encoding: "rgb8".into(),
+                    is_bigendian: 0,
+                    step: frame.width * 3,
+                    data: frame.rgb,
+                };
+                Output::Camera(image, info)
+            }
+            Stream::Lidar => Output::Lidar(point_cloud2(
+                &self.lidar.scan(&self.scene, &pose),
+                messages::header(now, LIDAR_LINK),
+            )),
+        }
+    }
+}
