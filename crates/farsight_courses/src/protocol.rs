@@ -183,10 +183,11 @@ impl EpisodeReport {
     }
 }
 
-/// Judges one episode pose by pose; see the module documentation for the rules.
+/// Judges one episode pose by pose; see the module documentation for the rules. `R` is `&Referee` for a
+/// recorder next to its referee, or `Arc<Referee>` for one that must own it (a simulator's episode).
 #[derive(Debug)]
-pub struct EpisodeRecorder<'a> {
-    referee: &'a Referee,
+pub struct EpisodeRecorder<R> {
+    referee: R,
     driver: String,
     t0: Option<f64>,
     operator_s: f64,
@@ -201,8 +202,8 @@ pub struct EpisodeRecorder<'a> {
     last_t: f64,
 }
 
-impl<'a> EpisodeRecorder<'a> {
-    pub fn new(referee: &'a Referee, driver: &str) -> Self {
+impl<R: std::ops::Deref<Target = Referee>> EpisodeRecorder<R> {
+    pub fn new(referee: R, driver: &str) -> Self {
         Self {
             referee,
             driver: driver.to_owned(),
@@ -216,6 +217,11 @@ impl<'a> EpisodeRecorder<'a> {
             outcome: None,
             last_t: 0.0,
         }
+    }
+
+    /// The referee judging this episode (its course, optimal path and cost-to-go).
+    pub fn referee(&self) -> &Referee {
+        &self.referee
     }
 
     /// Episode time at simulation time `t`: time since the first pose plus operator time.
@@ -379,7 +385,7 @@ mod tests {
 
     /// Drives the polyline at 4 m/s from `*t`, until the recorder says anything but [`Step::Continue`].
     fn drive(
-        rec: &mut EpisodeRecorder,
+        rec: &mut EpisodeRecorder<&Referee>,
         referee: &Referee,
         t: &mut f64,
         points: &[[f64; 2]],

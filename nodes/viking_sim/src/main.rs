@@ -12,7 +12,7 @@ use farsight_msgs::{
 use farsight_node::{Shell, qos, system_now_ns};
 use farsight_vehicle::EventKind;
 use ros2_client::{Publisher, Subscription};
-use viking_sim::{Output, Scenario, Sim, SimParams};
+use viking_sim::{Output, Scenario, Sim, SimEvent, SimParams};
 
 struct Publishers {
     clock: Publisher<Clock>,
@@ -58,6 +58,32 @@ impl Publishers {
             tracing::debug!("a sample on {topic} was not sent");
         }
         topic
+    }
+}
+
+fn log(event: SimEvent) {
+    match event {
+        SimEvent::Vehicle(e) => match e.kind {
+            EventKind::WatchdogTripped => {
+                tracing::info!("no command for 0.25 s: braking to a stop")
+            }
+            EventKind::EnteredLethal(why) => tracing::warn!("entered lethal ground: {why:?}"),
+            EventKind::MapEdge => tracing::warn!("stopped at the map edge"),
+            _ => {}
+        },
+        SimEvent::Intervention(i) => tracing::warn!(
+            "intervention ({:?}) at ({:.1}, {:.1}); the operator puts the vehicle at ({:.1}, {:.1}), {:.0} s lost",
+            i.reason,
+            i.position[0],
+            i.position[1],
+            i.reset_to.x,
+            i.reset_to.y,
+            i.lost_s
+        ),
+        SimEvent::EpisodeFinished(outcome, files) => {
+            tracing::info!("episode over ({outcome:?}); report {}", files[0].display())
+        }
+        SimEvent::EpisodeFailed(e) => tracing::error!("{e}"),
     }
 }
 
@@ -163,16 +189,7 @@ fn main() -> std::process::ExitCode {
                 await_answer(&mut sim, &publishers, &commands, &frame, timeout).await;
             }
             for event in sim.advance() {
-                match event.kind {
-                    EventKind::WatchdogTripped => {
-                        tracing::info!("no command for 0.25 s: braking to a stop")
-                    }
-                    EventKind::EnteredLethal(why) => {
-                        tracing::warn!("entered lethal ground: {why:?}")
-                    }
-                    EventKind::MapEdge => tracing::warn!("stopped at the map edge"),
-                    _ => {}
-                }
+                log(event);
             }
             if let Some(factor) = pace {
                 let due = started + sim.time().div_f64(factor);

@@ -17,6 +17,7 @@ pub struct SimParams {
     pub imu_hz: i64,
     pub odom_hz: i64,
     pub gps_hz: i64,
+    /// 0 turns the camera off (and the LiDAR, for `lidar_hz`): the world then steps far faster.
     pub camera_hz: i64,
     pub lidar_hz: i64,
     /// Camera resolution: `1024x544` (TartanDrive 2.0), `512x272` or `256x136` (intrinsics scaled).
@@ -25,6 +26,8 @@ pub struct SimParams {
     pub lockstep_timeout_s: f64,
     /// Seed of the sensor noise (IMU vibration, GPS).
     pub noise_seed: i64,
+    /// Where a course's episode report (`<course>.json`, `<course>.png`) is written.
+    pub report_dir: String,
 }
 
 impl Default for SimParams {
@@ -43,6 +46,7 @@ impl Default for SimParams {
             camera: "512x272".into(),
             lockstep_timeout_s: 10.0,
             noise_seed: 1,
+            report_dir: "episodes".into(),
         }
     }
 }

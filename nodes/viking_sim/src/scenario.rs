@@ -11,6 +11,8 @@ pub struct Scenario {
     pub world: Arc<World>,
     pub start: Pose2,
     pub goal: Option<[f64; 2]>,
+    /// The course this scenario comes from, for judging the episode.
+    pub course: Option<Course>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +34,7 @@ impl Scenario {
             world: Arc::new(world),
             start: course.start,
             goal: Some([course.goal.x, course.goal.y]),
+            course: Some(course),
         })
     }
 
@@ -65,6 +68,7 @@ impl Scenario {
                 yaw,
             },
             goal: None,
+            course: None,
         })
     }
 }

@@ -5,7 +5,8 @@
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
     pub step_ns: i64,
-    periods: [u64; Stream::COUNT],
+    /// `None`: the stream is off.
+    periods: [Option<u64>; Stream::COUNT],
 }
 
 /// What the simulator can publish.
@@ -32,10 +33,10 @@ impl Stream {
 }
 
 impl Schedule {
-    /// `rates_hz` in the order of [`Stream`]; each rate must divide the step rate (checked by the
-    /// parameters), so the schedule never drifts.
+    /// `rates_hz` in the order of [`Stream`] (0 turns a stream off); each rate must divide the step rate
+    /// (checked by the parameters), so the schedule never drifts.
     pub fn new(step_hz: u32, rates_hz: [u32; Stream::COUNT]) -> Self {
-        let periods = rates_hz.map(|r| u64::from(step_hz / r.max(1)).max(1));
+        let periods = rates_hz.map(|r| (r > 0).then(|| u64::from(step_hz / r).max(1)));
         Self {
             step_ns: 1_000_000_000 / i64::from(step_hz),
             periods,
@@ -46,7 +47,7 @@ impl Schedule {
     pub fn due(&self, k: u64) -> impl Iterator<Item = Stream> + '_ {
         Stream::ALL
             .into_iter()
-            .filter(move |o| k.is_multiple_of(self.periods[*o as usize]))
+            .filter(move |o| self.periods[*o as usize].is_some_and(|p| k.is_multiple_of(p)))
     }
 
     /// Simulation time of step `k` [ns].
@@ -70,5 +71,10 @@ mod tests {
         }
         assert_eq!(counts, [100, 100, 50, 10, 10, 10]);
         assert_eq!(s.time_ns(150), 1_500_000_000);
+        let off = Schedule::new(100, [100, 100, 50, 10, 0, 0]);
+        assert!((0..100).all(|k| {
+            off.due(k)
+                .all(|o| !matches!(o, Stream::Camera | Stream::Lidar))
+        }));
     }
 }

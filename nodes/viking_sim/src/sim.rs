@@ -15,6 +15,7 @@ use farsight_vehicle::{
     VehicleParams, VehicleState,
 };
 
+use crate::episode::{Episode, EpisodeError, Judgement};
 use crate::messages::{self, CAMERA_OPTICAL, LIDAR_LINK};
 use crate::params::SimParams;
 use crate::scenario::Scenario;
@@ -32,12 +33,24 @@ pub enum Output {
     Lidar(PointCloud2),
 }
 
+/// Something that happened while stepping, for the shell to log.
+#[derive(Debug)]
+pub enum SimEvent {
+    Vehicle(VehicleEvent),
+    /// The operator put the vehicle back on the right route.
+    Intervention(farsight_courses::Intervention),
+    EpisodeFinished(farsight_courses::Outcome, Vec<std::path::PathBuf>),
+    EpisodeFailed(EpisodeError),
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     #[error("vehicle: {0}")]
     Vehicle(String),
     #[error("/viking/cmd: {0}")]
     Command(String),
+    #[error("{0}")]
+    Episode(#[from] EpisodeError),
 }
 
 /// The simulated Viking in its world.
@@ -50,6 +63,7 @@ pub struct Sim {
     odometry: OdometryParams,
     camera: Camera,
     lidar: Lidar,
+    episode: Option<Episode>,
     step: u64,
 }
 
@@ -112,6 +126,14 @@ impl Sim {
             odometry: OdometryParams::default(),
             camera: camera_for(&params.camera),
             lidar: Lidar::default(),
+            episode: match &scenario.course {
+                Some(course) => Some(Episode::new(
+                    course,
+                    scenario.world.clone(),
+                    std::path::Path::new(&params.report_dir),
+                )?),
+                None => None,
+            },
             step: 0,
         })
     }
@@ -126,6 +148,11 @@ impl Sim {
 
     pub fn camera(&self) -> &Camera {
         &self.camera
+    }
+
+    /// The episode being judged, when the scenario is a course.
+    pub fn episode(&self) -> Option<&Episode> {
+        self.episode.as_ref()
     }
 
     /// A drive command, taking effect now. A command with a non-finite field is refused whole, naming the
@@ -165,11 +192,44 @@ impl Sim {
             .collect()
     }
 
-    /// Advances one step; returns what happened to the vehicle on the way.
-    pub fn advance(&mut self) -> Vec<VehicleEvent> {
+    /// Advances one step; returns what happened on the way (vehicle events, and on a course the episode's
+    /// interventions, after which the vehicle stands where the operator put it).
+    pub fn advance(&mut self) -> Vec<SimEvent> {
         self.step += 1;
         let until = self.time();
-        self.vehicle.advance_to(self.scene.world(), until)
+        let mut events: Vec<SimEvent> = self
+            .vehicle
+            .advance_to(self.scene.world(), until)
+            .into_iter()
+            .map(SimEvent::Vehicle)
+            .collect();
+        if let Some(episode) = &mut self.episode {
+            let s = self.vehicle.state();
+            match episode.judge(
+                until.as_secs_f64(),
+                farsight_world::Pose2 {
+                    x: s.x,
+                    y: s.y,
+                    yaw: s.yaw,
+                },
+            ) {
+                Ok(Judgement::Continue) => {}
+                Ok(Judgement::Intervention(i)) => {
+                    if let Err(e) = self.vehicle.place(self.scene.world(), i.reset_to) {
+                        events.push(SimEvent::EpisodeFailed(EpisodeError::Unplannable {
+                            course: "reset".into(),
+                            reason: e.to_string(),
+                        }));
+                    }
+                    events.push(SimEvent::Intervention(i));
+                }
+                Ok(Judgement::Finished(outcome, files)) => {
+                    events.push(SimEvent::EpisodeFinished(outcome, files))
+                }
+                Err(e) => events.push(SimEvent::EpisodeFailed(e)),
+            }
+        }
+        events
     }
 
     fn output(&mut self, stream: Stream, now: Duration, state: &VehicleState) -> Output {

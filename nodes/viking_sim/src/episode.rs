@@ -1,0 +1,116 @@
+//! The paper's evaluation protocol around a drive on a course: interventions put the vehicle back on the
+//! right route as the operator did, and the episode ends with a JSON report and a top-down PNG.
+//! It reads the true cost map, which only evaluation may.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use farsight_courses::{
+    Course, EpisodeRecorder, EpisodeReport, Intervention, Outcome, ProtocolParams, Referee, Step,
+    render,
+};
+use farsight_world::{Grid, Pose2, World, truth::true_cost};
+
+#[derive(Debug, thiserror::Error)]
+pub enum EpisodeError {
+    #[error("course {course}: no route from the start to the goal on the true map: {reason}")]
+    Unplannable { course: String, reason: String },
+    #[error("episode report {}: {reason}", path.display())]
+    Write { path: PathBuf, reason: String },
+}
+
+/// What a pose meant for the episode.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Judgement {
+    Continue,
+    /// Put the vehicle at `reset_to` now.
+    Intervention(Intervention),
+    /// The episode ended; its report was written to these files.
+    Finished(Outcome, Vec<PathBuf>),
+}
+
+pub struct Episode {
+    world: Arc<World>,
+    recorder: EpisodeRecorder<Arc<Referee>>,
+    true_cost: Grid<f32>,
+    report_dir: PathBuf,
+    written: bool,
+}
+
+impl Episode {
+    pub fn new(
+        course: &Course,
+        world: Arc<World>,
+        report_dir: &Path,
+    ) -> Result<Self, EpisodeError> {
+        let cost = true_cost(&world, course.lethal_slope_rad());
+        let referee = Referee::new(course, &cost, ProtocolParams::default()).map_err(|e| {
+            EpisodeError::Unplannable {
+                course: course.name.clone(),
+                reason: e.to_string(),
+            }
+        })?;
+        Ok(Self {
+            world,
+            recorder: EpisodeRecorder::new(Arc::new(referee), "viking_sim"),
+            true_cost: cost,
+            report_dir: report_dir.to_owned(),
+            written: false,
+        })
+    }
+
+    /// Judges the vehicle's pose at simulation time `t_s`.
+    pub fn judge(&mut self, t_s: f64, pose: Pose2) -> Result<Judgement, EpisodeError> {
+        match self.recorder.record(t_s, pose) {
+            Step::Continue => Ok(Judgement::Continue),
+            Step::Intervention(i) => Ok(Judgement::Intervention(i)),
+            Step::Finished(_) if self.written => Ok(Judgement::Continue),
+            Step::Finished(outcome) => Ok(Judgement::Finished(outcome, self.write()?)),
+        }
+    }
+
+    pub fn referee(&self) -> &Referee {
+        self.recorder.referee()
+    }
+
+    pub fn report(&self) -> EpisodeReport {
+        self.recorder.report()
+    }
+
+    /// Writes `<course>.json` and `<course>.png` (the driven path, interventions and the optimal path over
+    /// the true cost) into the report folder, once.
+    pub fn write(&mut self) -> Result<Vec<PathBuf>, EpisodeError> {
+        let report = self.recorder.report();
+        let fail = |path: &Path, e: &dyn std::fmt::Display| EpisodeError::Write {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        };
+        std::fs::create_dir_all(&self.report_dir).map_err(|e| fail(&self.report_dir, &e))?;
+        let json = self.report_dir.join(format!("{}.json", report.course));
+        std::fs::write(&json, report.to_json()).map_err(|e| fail(&json, &e))?;
+        let png = self.report_dir.join(format!("{}.png", report.course));
+        render::episode_figure(
+            &self.world,
+            &self.true_cost,
+            self.recorder.referee(),
+            &[&report],
+            0.5,
+        )
+        .save(&png)
+        .map_err(|e| fail(&png, &e))?;
+        self.written = true;
+        Ok(vec![json, png])
+    }
+}
+
+impl Drop for Episode {
+    /// A node stopped mid-episode still leaves its (unfinished) report: nothing is lost silently.
+    fn drop(&mut self) {
+        if !self.written {
+            match self.write() {
+                Ok(files) => tracing::info!("unfinished episode written to {}", files[0].display()),
+                Err(e) => tracing::error!("{e}"),
+            }
+        }
+    }
+}
