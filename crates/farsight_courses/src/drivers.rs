@@ -277,14 +277,11 @@ impl Driver for NearestTrail {
 mod tests {
     use super::*;
     use crate::fixtures;
-    use crate::protocol::{Outcome, ProtocolParams, Reason};
-    use farsight_world::truth::{DEFAULT_LETHAL_SLOPE_RAD, true_cost};
+    use crate::protocol::{Outcome, Reason};
 
     #[test]
     fn both_baselines_fail_the_fixture_and_the_expert_does_not() {
-        let world = fixtures::world();
-        let cost = true_cost(&world, DEFAULT_LETHAL_SLOPE_RAD);
-        let referee = Referee::new(&fixtures::course(), &cost, ProtocolParams::default()).unwrap();
+        let referee = fixtures::referee();
         let params = DriveParams::default();
 
         let straight = run_episode(
@@ -302,7 +299,7 @@ mod tests {
             "{first:?}"
         );
 
-        let mut trail = NearestTrail::new(&world.materials, fixtures::GOAL);
+        let mut trail = NearestTrail::new(&fixtures::world().materials, fixtures::GOAL);
         let report = run_episode(&referee, &mut trail, &params);
         // At the fork the causeway points at the goal, so the greedy follower takes it.
         let first = &report.interventions[0];

@@ -81,3 +81,10 @@ pub fn course() -> Course {
         goal_tolerance_m: 5.0,
     }
 }
+
+/// The fixture course made ready for judging.
+pub fn referee() -> crate::Referee {
+    let cost =
+        farsight_world::truth::true_cost(&world(), farsight_world::truth::DEFAULT_LETHAL_SLOPE_RAD);
+    crate::Referee::new(&course(), &cost, crate::ProtocolParams::default()).unwrap()
+}

@@ -372,13 +372,7 @@ impl<R: std::ops::Deref<Target = Referee>> EpisodeRecorder<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixtures::{self, FORK, GOAL, POND, SOUTH_TRAIL_Y, START};
-    use farsight_world::truth::{DEFAULT_LETHAL_SLOPE_RAD, true_cost};
-
-    fn referee() -> Referee {
-        let cost = true_cost(&fixtures::world(), DEFAULT_LETHAL_SLOPE_RAD);
-        Referee::new(&fixtures::course(), &cost, ProtocolParams::default()).unwrap()
-    }
+    use crate::fixtures::{FORK, GOAL, POND, SOUTH_TRAIL_Y, START, referee};
 
     const SPEED: f64 = 4.0;
     const DT: f64 = 0.25;

@@ -193,14 +193,13 @@ mod tests {
     use super::*;
     use crate::drivers::{DriveParams, NearestTrail, Straight, run_episode};
     use crate::fixtures;
-    use crate::protocol::ProtocolParams;
     use farsight_world::truth::{DEFAULT_LETHAL_SLOPE_RAD, true_cost};
 
     #[test]
     fn the_figure_shows_paths_markers_start_and_goal() {
         let world = fixtures::world();
         let cost = true_cost(&world, DEFAULT_LETHAL_SLOPE_RAD);
-        let referee = Referee::new(&fixtures::course(), &cost, ProtocolParams::default()).unwrap();
+        let referee = fixtures::referee();
         let params = DriveParams::default();
         let straight = run_episode(
             &referee,
