@@ -3,7 +3,7 @@
 use crate::light::GroundLight;
 use crate::noise::{fbm2, value2, value3};
 use crate::pose::Pose;
-use crate::scene::{Hit, HitKind, Scene};
+use crate::scene::{Hit, HitKind, Scene, TreePart, material};
 use farsight_world::Material;
 use nalgebra::{Isometry3, Point3, Rotation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -197,21 +197,46 @@ impl Camera {
             point: [f32::NAN; 3],
         };
         // Bands of rows, each walked bottom-up so that a pixel's ground walk can start where the pixel below
-        // it was known to clear the ground (see `Scene::clears_ground_like`).
+        // it was known to clear the ground (see `Scene::clears_ground_like`). Trees are found first, by
+        // testing each trunk and crown against the pixels of its box on the image.
         let origin = Point3::from(pose.translation.vector);
         let rotation = pose.rotation.to_rotation_matrix();
+        let footprints = footprints(scene, &pose, &self.intrinsics, self.max_range);
         let band = |v0: usize, rgb_band: &mut [u8], mut hits_band: Option<&mut [PixelHit]>| {
             let rows = rgb_band.len() / (w * 3);
+            let last = v0 + rows - 1;
+            let dirs: Vec<Vector3<f64>> = (0..rows * w)
+                .map(|i| rotation * self.intrinsics.ray((i % w) as f64, (v0 + i / w) as f64))
+                .collect();
+            // Per pixel: the nearest tree hit so far (the range where none), and its part.
+            let mut tree_t = vec![self.max_range; rows * w];
+            let mut trees: Vec<Option<(f64, TreePart)>> = vec![None; rows * w];
+            for f in footprints.iter().filter(|f| f.v[0] <= last && f.v[1] >= v0) {
+                for v in f.v[0].max(v0)..=f.v[1].min(last) {
+                    let (a, b) = ((v - v0) * w + f.u[0], (v - v0) * w + f.u[1]);
+                    for i in a..=b {
+                        // Parts come nearest first: one farther than this pixel's tree is hidden.
+                        if tree_t[i] < f.near {
+                            continue;
+                        }
+                        if let Some(t) = scene.part_hit(f.part, &origin, &dirs[i], tree_t[i]) {
+                            tree_t[i] = t;
+                            trees[i] = Some((t, f.part));
+                        }
+                    }
+                }
+            }
             let mut below: Vec<Option<(Vector3<f64>, f64)>> = vec![None; w];
             for r in (0..rows).rev() {
                 for (u, prev) in below.iter_mut().enumerate() {
-                    let dir = rotation * self.intrinsics.ray(u as f64, (v0 + r) as f64);
+                    let i = r * w + u;
+                    let dir = dirs[i];
                     let clear = prev
                         .filter(|(d, _)| scene.clears_ground_like(d, &dir))
                         .map_or(0.0, |(_, t)| t);
-                    let (hit, clear) = scene.cast_clear(&origin, &dir, self.max_range, clear);
+                    let (hit, clear) =
+                        scene.cast_past_trees(&origin, &dir, self.max_range, clear, trees[i]);
                     *prev = Some((dir, clear));
-                    let i = r * w + u;
                     rgb_band[i * 3..i * 3 + 3].copy_from_slice(&shader.pixel(hit.as_ref(), &dir));
                     if let Some(hits) = hits_band.as_deref_mut() {
                         hits[i] = hit.map_or(no_hit, |h| PixelHit {
@@ -245,15 +270,81 @@ impl Camera {
     }
 }
 
-/// `World::material_at` without its libm `floor` calls: the camera looks a material up for every pixel.
-fn material(world: &farsight_world::World, x: f64, y: f64) -> Option<Material> {
-    let g = &world.materials;
-    let (gx, gy) = (
-        (x - g.origin[0]) / g.resolution,
-        (y - g.origin[1]) / g.resolution,
-    );
-    (gx >= 0.0 && gy >= 0.0 && gx < g.width as f64 && gy < g.height as f64)
-        .then(|| g.data[gy as usize * g.width + gx as usize])
+/// The pixels (columns `u[0]..=u[1]`, rows `v[0]..=v[1]`) whose rays may meet a tree part.
+struct Footprint {
+    part: TreePart,
+    /// The distance from the camera to the part's bounding box [m].
+    near: f64,
+    u: [usize; 2],
+    v: [usize; 2],
+}
+
+/// Each tree part within range and in view, with the pixel box its bounding box projects to, nearest first.
+fn footprints(
+    scene: &Scene,
+    pose: &Isometry3<f64>,
+    k: &Intrinsics,
+    max_range: f64,
+) -> Vec<Footprint> {
+    /// The near plane the boxes are cut at [m]: rays meet nothing behind the camera.
+    const NEAR: f64 = 1e-6;
+    let o = pose.translation.vector;
+    let (w, h) = (f64::from(k.width), f64::from(k.height));
+    let mut out: Vec<Footprint> = scene
+        .tree_parts()
+        .filter_map(|(part, [lo, hi])| {
+            let gap2: f64 = (0..3)
+                .map(|i| (lo[i] - o[i]).max(o[i] - hi[i]).max(0.0).powi(2))
+                .sum();
+            if gap2 > max_range * max_range {
+                return None;
+            }
+            let corners: [Point3<f64>; 8] = std::array::from_fn(|i| {
+                let pick = |b: usize, a: usize| if i & b == 0 { lo[a] } else { hi[a] };
+                pose.inverse_transform_point(&Point3::new(pick(1, 0), pick(2, 1), pick(4, 2)))
+            });
+            // The box's bounds on the image: its corners in front of the camera, and where its edges
+            // cross the near plane.
+            let mut b = [
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ];
+            let mut add = |p: Point3<f64>| {
+                let (u, v) = (k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy);
+                b = [b[0].min(u), b[1].max(u), b[2].min(v), b[3].max(v)];
+            };
+            for (i, c) in corners.iter().enumerate() {
+                if c.z >= NEAR {
+                    add(*c);
+                }
+                for e in [1, 2, 4].map(|bit| corners[i | bit]) {
+                    if (c.z < NEAR) != (e.z < NEAR) {
+                        add(c + (e - c) * ((NEAR - c.z) / (e.z - c.z)));
+                    }
+                }
+            }
+            // A pixel's margin for rounding.
+            let (u0, u1) = (
+                (b[0] - 1.0).floor().max(0.0),
+                (b[1] + 1.0).ceil().min(w - 1.0),
+            );
+            let (v0, v1) = (
+                (b[2] - 1.0).floor().max(0.0),
+                (b[3] + 1.0).ceil().min(h - 1.0),
+            );
+            (u0 <= u1 && v0 <= v1).then(|| Footprint {
+                part,
+                near: gap2.sqrt(),
+                u: [u0 as usize, u1 as usize],
+                v: [v0 as usize, v1 as usize],
+            })
+        })
+        .collect();
+    // Stable, so that ties keep tree order.
+    out.sort_by(|a, b| a.near.total_cmp(&b.near));
+    out
 }
 
 fn rgb(c: [u8; 3]) -> Vector3<f32> {
@@ -367,13 +458,10 @@ impl<'a> Shader<'a> {
                 sun *= SHADOW + (1.0 - SHADOW) * lit;
                 ambient *= 0.7 + 0.3 * open;
             }
-            Some(_) if sun > 0.0 => {
-                let shadowed =
-                    self.scene
-                        .tree_shadow(&(p + h.normal * 0.05), &self.sun_dir, h.tree);
-                if shadowed {
-                    sun *= SHADOW;
-                }
+            Some(light)
+                if sun > 0.0 && light.shadowed(self.scene, &(p + h.normal * 0.05), h.tree) =>
+            {
+                sun *= SHADOW;
             }
             _ => {}
         }

@@ -14,11 +14,13 @@ fn lattice(ix: i64, iy: i64, iz: i64, seed: u32) -> f32 {
     (h >> 40) as f32 / (1u64 << 24) as f32
 }
 
-/// `floor`, without the libm call that baseline x86-64 makes of `f64::floor`.
+/// `floor(v)` as an integer, and what is left of `v`, without the libm call that baseline x86-64 makes of
+/// `f64::floor` (and with one float → integer conversion, not two).
 #[inline]
-fn floor(v: f64) -> f64 {
-    let t = v as i64 as f64;
-    if t > v { t - 1.0 } else { t }
+fn split(v: f64) -> (i64, f32) {
+    let i = v as i64;
+    let i = if i as f64 > v { i - 1 } else { i };
+    (i, (v - i as f64) as f32)
 }
 
 #[inline]
@@ -36,22 +38,25 @@ fn lerp(a: f32, b: f32, t: f32) -> f32 {
 /// offset, and the tile repeats only every `TILE` wavelengths.
 const TILE: usize = 256;
 
-fn tile() -> &'static [f32] {
-    static TILE_VALUES: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+/// A fixed-size array, so that the masked reads need no bounds checks.
+fn tile() -> &'static [f32; TILE * TILE] {
+    static TILE_VALUES: std::sync::OnceLock<Box<[f32; TILE * TILE]>> = std::sync::OnceLock::new();
     TILE_VALUES.get_or_init(|| {
-        (0..TILE * TILE)
-            .map(|i| lattice((i % TILE) as i64, (i / TILE) as i64, 0, 0x5EED))
-            .collect()
+        let mut t = Box::new([0.0; TILE * TILE]);
+        for (i, v) in t.iter_mut().enumerate() {
+            *v = lattice((i % TILE) as i64, (i / TILE) as i64, 0, 0x5EED);
+        }
+        t
     })
 }
 
 /// Smooth value noise in [0, 1) with unit lattice spacing.
 pub fn value2(x: f64, y: f64, seed: u32) -> f32 {
     let t = tile();
-    let (fx, fy) = (floor(x), floor(y));
-    let (tx, ty) = (smooth((x - fx) as f32), smooth((y - fy) as f32));
+    let ((ix, fx), (iy, fy)) = (split(x), split(y));
+    let (tx, ty) = (smooth(fx), smooth(fy));
     let s = seed.wrapping_mul(0x9E37_79B9) as i64;
-    let (ix, iy) = ((fx as i64 + s) as usize, (fy as i64 + (s >> 8)) as usize);
+    let (ix, iy) = ((ix + s) as usize, (iy + (s >> 8)) as usize);
     let at = |i: usize, j: usize| t[(j % TILE) * TILE + i % TILE];
     let a = lerp(at(ix, iy), at(ix + 1, iy), tx);
     let b = lerp(at(ix, iy + 1), at(ix + 1, iy + 1), tx);
@@ -60,13 +65,8 @@ pub fn value2(x: f64, y: f64, seed: u32) -> f32 {
 
 /// Smooth 3D value noise in [0, 1) with unit lattice spacing (tree crowns and bark).
 pub fn value3(x: f64, y: f64, z: f64, seed: u32) -> f32 {
-    let (fx, fy, fz) = (floor(x), floor(y), floor(z));
-    let (ix, iy, iz) = (fx as i64, fy as i64, fz as i64);
-    let (tx, ty, tz) = (
-        smooth((x - fx) as f32),
-        smooth((y - fy) as f32),
-        smooth((z - fz) as f32),
-    );
+    let ((ix, fx), (iy, fy), (iz, fz)) = (split(x), split(y), split(z));
+    let (tx, ty, tz) = (smooth(fx), smooth(fy), smooth(fz));
     let plane = |k: i64| {
         let a = lerp(lattice(ix, iy, k, seed), lattice(ix + 1, iy, k, seed), tx);
         let b = lerp(
@@ -86,16 +86,18 @@ pub fn fbm2(x: f64, y: f64, wavelength: f64, octaves: u32, footprint: f64, seed:
     let mut sum = 0.0;
     let mut amp = 0.5;
     let mut norm = 0.0;
-    let mut wl = wavelength;
+    // Reciprocals, so that each octave multiplies rather than divides (halving a wavelength is exact).
+    let (mut wl, mut inv_wl, inv_footprint) = (wavelength, 1.0 / wavelength, 1.0 / footprint);
     for o in 0..octaves {
-        let fade = ((wl / footprint - 2.0) * 0.5).clamp(0.0, 1.0) as f32;
+        let fade = ((wl * inv_footprint - 2.0) * 0.5).clamp(0.0, 1.0) as f32;
         if fade == 0.0 {
             break;
         }
-        sum += amp * fade * (value2(x / wl, y / wl, seed.wrapping_add(o)) - 0.5);
+        sum += amp * fade * (value2(x * inv_wl, y * inv_wl, seed.wrapping_add(o)) - 0.5);
         norm += amp;
         amp *= 0.55;
         wl *= 0.5;
+        inv_wl *= 2.0;
     }
     if norm == 0.0 { 0.0 } else { sum / norm * 0.9 }
 }

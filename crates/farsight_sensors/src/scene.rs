@@ -5,11 +5,14 @@
 //! quads, the highest corner) and, in the one quad where they cross the surface, solve the crossing in closed
 //! form: along a ray a bilinear patch is a quadratic in the distance. Trees are trunk cylinders under crown
 //! ellipsoids, found by walking a 2 m tree grid along the ray's 2D path (16 m blocks the ray passes above or
-//! below everything in are skipped whole). Camera and LiDAR rays next to each other share what they learnt:
-//! a ray that rises faster than the ground can slope starts its ground walk where its neighbour's ended.
+//! below everything in are skipped whole). The camera and the LiDAR, which cast many rays from one point,
+//! turn that round: they test each trunk and crown against the few rays its bounding box projects onto,
+//! nearest first, and then walk only the ground, up to the tree hit. Rays next to each other share what they
+//! learnt: a ray that rises faster than the ground can slope starts its ground walk where its neighbour's
+//! ended.
 
 use crate::light::GroundLight;
-use farsight_world::{Tree, World};
+use farsight_world::{Material, Tree, World};
 use nalgebra::{Point3, Vector3};
 use std::sync::{Arc, Mutex};
 
@@ -38,6 +41,13 @@ pub struct Hit {
     pub tree: Option<usize>,
 }
 
+/// A tree's trunk or crown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct TreePart {
+    pub(crate) tree: u32,
+    pub(crate) crown: bool,
+}
+
 /// Bucket size of the tree grid [m]: small enough that a bucket holds one or two trunks.
 const TREE_CELL_M: f64 = 2.0;
 
@@ -50,7 +60,7 @@ const STRETCHES_M: [f64; 4] = [8.0, 25.0, 80.0, f64::INFINITY];
 
 /// The pyramid level a ground walk starts at: sensors sit near the ground, so the blocks around them are
 /// rarely wholly below the ray, and starting low saves the walk down from the top.
-const START_LEVEL: usize = 2;
+const START_LEVEL: usize = 3;
 
 /// Vertical semi-axis of a tree's crown ellipsoid [m]: a little taller than wide, and never more than the
 /// upper half of the tree, so that a trunk always shows below it.
@@ -102,37 +112,106 @@ impl Scene {
 
     /// The first hit along the unit ray `origin + t·dir`, `0 ≤ t ≤ max_range`.
     pub fn cast(&self, origin: &Point3<f64>, dir: &Vector3<f64>, max_range: f64) -> Option<Hit> {
-        self.cast_clear(origin, dir, max_range, 0.0).0
-    }
-
-    /// [`Scene::cast`] for a ray the caller knows clears the ground up to `ground_clear` (see
-    /// [`Scene::clears_ground_like`]), so its ground walk starts there; also returns how far this ray is
-    /// known to clear the ground, for the next ray.
-    pub(crate) fn cast_clear(
-        &self,
-        origin: &Point3<f64>,
-        dir: &Vector3<f64>,
-        max_range: f64,
-        ground_clear: f64,
-    ) -> (Option<Hit>, f64) {
         debug_assert!(
             (dir.norm() - 1.0).abs() < 1e-6,
             "cast needs a unit direction"
         );
         let inv_d = [1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z];
         let mut walk = self.ground.walk(origin, dir, &inv_d, max_range);
-        walk.t = walk.t.max(ground_clear);
         let mut trees = self.trees.walk(origin, dir, &inv_d, max_range, None, false);
         for end in STRETCHES_M {
             let t1 = end.min(max_range);
             let ground = walk.until(t1);
             let tree = trees.until(ground.as_ref().map_or(t1, |h| h.range));
             if tree.is_some() || ground.is_some() || t1 >= max_range {
-                let clear = ground.as_ref().map_or(walk.clear(), |h| h.range);
-                return (tree.or(ground), clear);
+                return tree.or(ground);
             }
         }
-        (None, walk.clear())
+        None
+    }
+
+    /// Every trunk and crown with its bounding box (lowest and highest corner): the sensors project the boxes
+    /// to find the few rays each part may meet, which costs far less than walking every ray over the tree grid.
+    pub(crate) fn tree_parts(&self) -> impl Iterator<Item = (TreePart, [[f64; 3]; 2])> + '_ {
+        self.trees.shapes.iter().enumerate().flat_map(|(i, s)| {
+            let tree = i as u32;
+            let (r, c) = (s.crown_radius, s.crown_half_height);
+            let t = s.trunk_radius;
+            [
+                (
+                    TreePart { tree, crown: false },
+                    [[s.x - t, s.y - t, s.base_z], [s.x + t, s.y + t, s.crown_z]],
+                ),
+                (
+                    TreePart { tree, crown: true },
+                    [
+                        [s.x - r, s.y - r, s.crown_z - c],
+                        [s.x + r, s.y + r, s.crown_z + c],
+                    ],
+                ),
+            ]
+        })
+    }
+
+    /// Where the unit ray `origin + t·dir` enters `part` from outside, `0 ≤ t ≤ bound` (the test
+    /// [`Scene::cast`] makes).
+    #[inline]
+    pub(crate) fn part_hit(
+        &self,
+        part: TreePart,
+        origin: &Point3<f64>,
+        dir: &Vector3<f64>,
+        bound: f64,
+    ) -> Option<f64> {
+        let shape = &self.trees.shapes[part.tree as usize];
+        if part.crown {
+            shape.crown_hit(origin, dir, bound)
+        } else {
+            shape.trunk_hit(origin, dir, bound)
+        }
+        .map(|(t, _)| t)
+    }
+
+    /// [`Scene::cast`] for a ray whose nearest tree hit the caller found by testing every part that may meet
+    /// it ([`Scene::tree_parts`]), and that it knows clears the ground up to `ground_clear` (see
+    /// [`Scene::clears_ground_like`]), so that only the ground is left to walk, from there; also returns how
+    /// far this ray is known to clear the ground, for the next ray.
+    pub(crate) fn cast_past_trees(
+        &self,
+        origin: &Point3<f64>,
+        dir: &Vector3<f64>,
+        max_range: f64,
+        ground_clear: f64,
+        tree: Option<(f64, TreePart)>,
+    ) -> (Option<Hit>, f64) {
+        let limit = tree.map_or(max_range, |(t, _)| t);
+        let (ground, clear) = if ground_clear >= limit
+            || (dir.z >= 0.0 && origin.z + dir.z * ground_clear > self.ground.zmax)
+        {
+            // Known clear up to the tree, or rising above the highest ground: no walk to set up.
+            (None, ground_clear)
+        } else {
+            let inv_d = [1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z];
+            let mut walk = self.ground.walk(origin, dir, &inv_d, max_range);
+            walk.t = fmax(walk.t, ground_clear);
+            let ground = walk.until(limit);
+            let clear = ground.as_ref().map_or(walk.clear(), |h| h.range);
+            (ground, clear)
+        };
+        let hit = match tree {
+            // A tree wins a tie, as in `cast`.
+            Some((t, part)) if ground.as_ref().is_none_or(|g| t <= g.range) => {
+                let kind = if part.crown {
+                    HitKind::Crown
+                } else {
+                    HitKind::Trunk
+                };
+                let shape = &self.trees.shapes[part.tree as usize];
+                Some(shape.hit(origin, dir, t, kind, part.tree as usize))
+            }
+            _ => ground,
+        };
+        (hit, clear)
     }
 
     /// Whether ray `b` from the same origin clears the ground wherever ray `a` does. It does when, per metre
@@ -172,6 +251,17 @@ impl Scene {
     }
 }
 
+/// `World::material_at` without its libm `floor` calls: the sensors look a material up for every ground hit.
+pub(crate) fn material(world: &World, x: f64, y: f64) -> Option<Material> {
+    let g = &world.materials;
+    let (gx, gy) = (
+        (x - g.origin[0]) / g.resolution,
+        (y - g.origin[1]) / g.resolution,
+    );
+    (gx >= 0.0 && gy >= 0.0 && gx < g.width as f64 && gy < g.height as f64)
+        .then(|| g.data[gy as usize * g.width + gx as usize])
+}
+
 /// `a.min(b)` without the NaN care that `f64::min` costs in the inner loops (no NaN reaches them).
 #[inline]
 fn fmin(a: f64, b: f64) -> f64 {
@@ -183,11 +273,11 @@ fn fmax(a: f64, b: f64) -> f64 {
     if a > b { a } else { b }
 }
 
-/// `floor(v)` clamped to `0..n` (`n > 0`), without a libm call (and through i32, one instruction).
+/// `floor(v)` clamped to `0..n` (`n > 0`), without a libm call (through a saturating i32 conversion).
 #[inline]
 fn cell(v: f64, n: usize) -> usize {
     if v > 0.0 {
-        (fmin(v, i32::MAX as f64) as i32 as usize).min(n - 1)
+        (v as i32 as usize).min(n - 1)
     } else {
         0
     }
@@ -204,10 +294,12 @@ struct Level {
 }
 
 struct HeightPyramid {
-    /// Cell centres per row and column (quads are between them).
+    /// Cell centres per row (quads are between them).
     w: usize,
-    h: usize,
     res: f64,
+    inv_res: f64,
+    /// The last cell centre's column and row, in grid units.
+    last: [f64; 2],
     /// World (x, y) of the centre of cell (0, 0).
     x0: f64,
     y0: f64,
@@ -216,6 +308,8 @@ struct HeightPyramid {
     normals: Vec<[f32; 3]>,
     /// Level k holds blocks of 2^k × 2^k quads; empty when the map has fewer than 2 × 2 cells.
     levels: Vec<Level>,
+    /// The highest ground (−∞ for a map without quads).
+    zmax: f64,
     /// A bound on the ground's slope (|∇h|) anywhere: the steepest step along x and along y, combined.
     max_slope: f64,
 }
@@ -286,9 +380,13 @@ impl HeightPyramid {
             }
         }
         Self {
+            zmax: levels
+                .last()
+                .map_or(f64::NEG_INFINITY, |top| f64::from(top.max[0])),
             w,
-            h,
             res,
+            inv_res: 1.0 / res,
+            last: [(w - 1) as f64, (h - 1) as f64],
             x0: g.origin[0] + 0.5 * res,
             y0: g.origin[1] + 0.5 * res,
             z,
@@ -308,7 +406,7 @@ impl HeightPyramid {
         max_range: f64,
     ) -> GroundWalk<'a> {
         // The ray in grid units: quads span integer coordinates, corner (i, j) is cell centre (i, j).
-        let inv_res = 1.0 / self.res;
+        let inv_res = self.inv_res;
         let inv_dz = inv_d[2];
         let g0 = [(o.x - self.x0) * inv_res, (o.y - self.y0) * inv_res];
         let u = [d.x * inv_res, d.y * inv_res];
@@ -328,10 +426,7 @@ impl HeightPyramid {
             walk.t = f64::INFINITY;
             return walk;
         };
-        for (k, hi) in [(self.w - 1) as f64, (self.h - 1) as f64]
-            .into_iter()
-            .enumerate()
-        {
+        for (k, hi) in self.last.into_iter().enumerate() {
             if u[k] == 0.0 {
                 if !(0.0..=hi).contains(&g0[k]) {
                     walk.t = f64::INFINITY;
@@ -340,13 +435,14 @@ impl HeightPyramid {
             } else {
                 let inv = walk.inv_u[k];
                 let (a, b) = (-g0[k] * inv, (hi - g0[k]) * inv);
-                if a.min(b) > 0.0 {
+                let (near, far) = (fmin(a, b), fmax(a, b));
+                if near > 0.0 {
                     // Starting off the map: nothing is known to clear for other rays.
                     walk.t_map = 0.0;
                 }
-                walk.t = walk.t.max(a.min(b));
-                walk.t_out = walk.t_out.min(a.max(b));
-                walk.t_map = walk.t_map.min(a.max(b));
+                walk.t = fmax(walk.t, near);
+                walk.t_out = fmin(walk.t_out, far);
+                walk.t_map = fmin(walk.t_map, far);
             }
         }
         // Above the highest point the ray meets nothing.
@@ -430,40 +526,75 @@ impl GroundWalk<'_> {
         let levels = &self.pyramid.levels;
         let top = levels.len().checked_sub(1)?;
         let t_end = fmin(t_end, self.t_out);
-        let (o, d) = (self.o, self.d);
-        while self.t < t_end {
-            let level = &levels[self.lvl];
-            let (size, scale) = (level.size, level.scale);
-            // The block holding a point just past t, so that a ray on a block edge moves on.
-            let probe = self.t + 1e-7;
-            let ci = cell((self.g0[0] + self.u[0] * probe) * scale, level.cols);
-            let cj = cell((self.g0[1] + self.u[1] * probe) * scale, level.rows);
-            let exit = |k: usize, c: usize| {
-                let u = self.u[k];
+        let (oz, dz) = (self.o.z, self.d.z);
+        let ([gx, gy], [ux, uy], [ix, iy]) = (self.g0, self.u, self.inv_u);
+        // Per axis: which edge of its block the ray leaves by (the far one, +1, when moving up the axis).
+        let (fx, fy) = (usize::from(ux > 0.0), usize::from(uy > 0.0));
+        let (mut t, mut lvl) = (self.t, self.lvl);
+        // The block holding a point just past t, so that a ray on a block edge moves on. Only a descent needs
+        // it: moving on to the next block, or up to its parent, is integer arithmetic.
+        let block = |lvl: usize, t: f64| {
+            let level = &levels[lvl];
+            let probe = t + 1e-7;
+            (
+                cell((gx + ux * probe) * level.scale, level.cols),
+                cell((gy + uy * probe) * level.scale, level.rows),
+            )
+        };
+        let (mut ci, mut cj) = block(lvl, t);
+        let mut hit = None;
+        while t < t_end {
+            let level = &levels[lvl];
+            let size = level.size;
+            // Through i32: one instruction, where usize → f64 takes several.
+            let exit = |u: f64, c: usize, g: f64, inv: f64| {
                 if u == 0.0 {
                     f64::INFINITY
                 } else {
-                    let edge = if u > 0.0 { c + 1 } else { c };
-                    (edge as f64 * size - self.g0[k]) * self.inv_u[k]
+                    (f64::from(c as i32) * size - g) * inv
                 }
             };
-            let t_exit = fmin(fmin(exit(0, ci), exit(1, cj)), t_end);
+            let (ex, ey) = (exit(ux, ci + fx, gx, ix), exit(uy, cj + fy, gy, iy));
+            let t_exit = fmin(fmin(ex, ey), t_end);
             let block_max = f64::from(level.max[cj * level.cols + ci]);
-            if fmin(o.z + d.z * self.t, o.z + d.z * t_exit) > block_max {
-                self.t = fmax(t_exit, probe);
-                self.lvl = (self.lvl + 1).min(top);
-                continue;
+            // The ray's lowest point over the block.
+            let low = oz + dz * if dz < 0.0 { t_exit } else { t };
+            if low <= block_max {
+                if lvl > 0 {
+                    lvl -= 1;
+                    (ci, cj) = block(lvl, t);
+                    continue;
+                }
+                hit = self.quad_hit((ci, cj), t, t_exit);
+                if hit.is_some() {
+                    break;
+                }
             }
-            if self.lvl > 0 {
-                self.lvl -= 1;
-                continue;
+            t = fmax(t_exit, t + 1e-7);
+            // On to the next block, across the edge the ray leaves by.
+            let edge = if ex < ey {
+                let edge = ci + fx;
+                ci = if ux > 0.0 { ci + 1 } else { ci.wrapping_sub(1) };
+                edge
+            } else {
+                let edge = cj + fy;
+                cj = if uy > 0.0 { cj + 1 } else { cj.wrapping_sub(1) };
+                edge
+            };
+            if ci >= level.cols || cj >= level.rows {
+                // Off the map: nothing more to meet, in this stretch or later ones.
+                t = fmax(t, self.t_out);
+                break;
             }
-            if let Some(hit) = self.quad_hit((ci, cj), self.t, t_exit) {
-                return Some(hit);
+            // Up a level only into a new parent block, or when rising: a falling ray would fail again the
+            // parent it came down from, which it leaves no higher than before.
+            if lvl < top && (dz > 0.0 || edge % 2 == 0) {
+                lvl += 1;
+                (ci, cj) = (ci / 2, cj / 2);
             }
-            self.t = fmax(t_exit, probe);
         }
-        None
+        (self.t, self.lvl) = (t, lvl);
+        hit
     }
 }
 
@@ -498,6 +629,8 @@ struct TreeShape {
     crown_z: f64,
     crown_radius: f64,
     crown_half_height: f64,
+    /// `crown_radius / crown_half_height`: the z scale that makes the crown a sphere.
+    crown_k: f64,
 }
 
 /// Per bucket, the ids of the trees whose trunk (or crown) reaches into it: `ids[start[b]..start[b + 1]]`.
@@ -561,6 +694,7 @@ impl TreeGrid {
                     crown_z: base_z + t.height - c,
                     crown_radius: t.canopy_radius,
                     crown_half_height: c,
+                    crown_k: t.canopy_radius / c,
                 }
             })
             .collect();
@@ -878,7 +1012,7 @@ impl TreeShape {
 
     /// Where the ray enters the crown from outside, t in [t0, bound]: the ellipsoid made a sphere by scaling z.
     fn crown_hit(&self, o: &Point3<f64>, d: &Vector3<f64>, bound: f64) -> Option<(f64, HitKind)> {
-        let k = self.crown_radius / self.crown_half_height;
+        let k = self.crown_k;
         let (qx, qy, qz) = (o.x - self.x, o.y - self.y, (o.z - self.crown_z) * k);
         let dz = d.z * k;
         let a = d.x * d.x + d.y * d.y + dz * dz;
@@ -894,7 +1028,7 @@ impl TreeShape {
 
     fn hit(&self, o: &Point3<f64>, d: &Vector3<f64>, t: f64, kind: HitKind, id: usize) -> Hit {
         let p = o + d * t;
-        let k = self.crown_radius / self.crown_half_height;
+        let k = self.crown_k;
         let normal = match kind {
             HitKind::Trunk => Vector3::new(p.x - self.x, p.y - self.y, 0.0),
             _ => Vector3::new(p.x - self.x, p.y - self.y, (p.z - self.crown_z) * k * k),

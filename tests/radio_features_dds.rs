@@ -1,0 +1,264 @@
+//! radio_features over real DDS: the six ORFD frames, sent as sensor_msgs/Image (rgb8) with their calibrated
+//! CameraInfo, into a running radio_features process give one FeatureMap per frame, with the frame's stamp,
+//! the model's shape and the CameraInfo rescaled to what the model saw; a burst of frames faster than the
+//! model is answered for the newest frame, the stale ones dropped; the latency is on /diagnostics.
+
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use farsight_msgs::{
+    FeatureMap,
+    builtin_interfaces::msg::Time,
+    diagnostic_msgs::msg::DiagnosticArray,
+    sensor_msgs::msg::{CameraInfo, Image},
+    std_msgs::msg::Header,
+};
+use farsight_node::{NoParams, RosArgs, Shell, qos};
+use farsight_testkit::{repo_root, shared_data};
+use ros2_client::{Publisher, Subscription};
+
+struct StopOnDrop(Child);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-INT", &self.0.id().to_string()])
+            .status();
+        let _ = self.0.wait();
+    }
+}
+
+fn bin(name: &str) -> std::path::PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let path = exe.parent().unwrap().parent().unwrap().join(name);
+    assert!(
+        path.exists(),
+        "{} is not built: run `cargo xtask test`",
+        path.display()
+    );
+    path
+}
+
+/// One ORFD frame: its image and its CameraInfo (`cam_K` from calib/<stamp>.txt), stamped by its file name
+/// (milliseconds).
+fn orfd_frame(png: &std::path::Path) -> (Image, CameraInfo) {
+    let ms: i64 = png.file_stem().unwrap().to_str().unwrap().parse().unwrap();
+    let header = Header {
+        stamp: Time {
+            sec: (ms / 1000) as i32,
+            nanosec: (ms % 1000) as u32 * 1_000_000,
+        },
+        frame_id: "camera_optical".into(),
+    };
+    let calib = png
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("calib")
+        .join(format!("{ms}.txt"));
+    let text = std::fs::read_to_string(calib).unwrap();
+    let k: Vec<f64> = text
+        .lines()
+        .find_map(|l| l.strip_prefix("cam_K:"))
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let rgb = image::open(png).unwrap().into_rgb8();
+    let (width, height) = rgb.dimensions();
+    let info = CameraInfo {
+        header: header.clone(),
+        width,
+        height,
+        distortion_model: "plumb_bob".into(),
+        d: vec![0.0; 5],
+        k: k.clone().try_into().unwrap(),
+        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: [
+            k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
+        ..Default::default()
+    };
+    let image = Image {
+        header,
+        width,
+        height,
+        encoding: "rgb8".into(),
+        step: width * 3,
+        data: rgb.into_raw(),
+        ..Default::default()
+    };
+    (image, info)
+}
+
+async fn send(
+    images: &Publisher<Image>,
+    infos: &Publisher<CameraInfo>,
+    frame: &(Image, CameraInfo),
+) {
+    infos.async_publish(frame.1.clone()).await.unwrap();
+    images.async_publish(frame.0.clone()).await.unwrap();
+}
+
+/// The next FeatureMap within `wait`, if any.
+async fn next_map(sub: &Subscription<FeatureMap>, wait: Duration) -> Option<FeatureMap> {
+    match tokio::time::timeout(wait, sub.async_take()).await {
+        Ok(Ok((map, _))) => Some(map),
+        Ok(Err(e)) => panic!("undecodable FeatureMap: {e:?}"),
+        Err(_) => None,
+    }
+}
+
+/// Sends `frame` (again every 2 s: best effort may lose it, or the node may still be loading its model)
+/// until its FeatureMap comes back; maps of earlier frames are skipped.
+async fn answer_to(
+    images: &Publisher<Image>,
+    infos: &Publisher<CameraInfo>,
+    maps: &Subscription<FeatureMap>,
+    frame: &(Image, CameraInfo),
+) -> FeatureMap {
+    for _ in 0..60 {
+        send(images, infos, frame).await;
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
+        while let Some(map) = next_map(maps, deadline - tokio::time::Instant::now()).await {
+            if map.header.stamp == frame.0.header.stamp {
+                return map;
+            }
+        }
+    }
+    panic!("no FeatureMap for the frame at {:?}", frame.0.header.stamp);
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn orfd_frames_give_one_feature_map_each() {
+    farsight_testkit::isolated_dds_domain();
+    let Some(dir) = shared_data("camera/orfd_offroad/y0613_1242/image_data") else {
+        return;
+    };
+    let mut pngs: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    pngs.sort();
+    let frames: Vec<_> = pngs.iter().map(|p| orfd_frame(p)).collect();
+    assert_eq!(frames.len(), 6);
+
+    let mut shell: Shell<NoParams> = Shell::start(
+        "camera_probe",
+        RosArgs::parse(["camera_probe".to_owned()]).unwrap(),
+    )
+    .unwrap();
+    let images = shell
+        .publisher::<Image>("/camera/image_raw", qos::sensor_data())
+        .unwrap();
+    let infos = shell
+        .publisher::<CameraInfo>("/camera/camera_info", qos::sensor_data())
+        .unwrap();
+    let maps = shell
+        .subscription::<FeatureMap>("/radio/features", qos::sensor_data())
+        .unwrap();
+    let diagnostics = shell
+        .subscription::<DiagnosticArray>("/diagnostics", qos::default())
+        .unwrap();
+    let root = repo_root();
+    let mut node = Command::new(bin("radio_features"));
+    node.current_dir(&root)
+        .args(["--ros-args", "--params-file", "params/radio_features.yaml"])
+        .stdout(Stdio::null());
+    if std::env::var_os("ORT_DYLIB_PATH").is_none() {
+        node.env(
+            "ORT_DYLIB_PATH",
+            root.join(".cache/onnxruntime/libonnxruntime.so.1.31.1"),
+        );
+    }
+    let _node = StopOnDrop(node.spawn().unwrap());
+
+    // One frame at a time: each gets its own FeatureMap.
+    for frame in &frames {
+        let map = answer_to(&images, &infos, &maps, frame).await;
+        map.validate().unwrap();
+        assert_eq!(map.header, frame.0.header);
+        assert_eq!(
+            (
+                map.channels,
+                map.height,
+                map.width,
+                map.stride,
+                map.model_id.as_str()
+            ),
+            (384, 18, 32, 14, "dinov2_vits14")
+        );
+        // 1280×720 and 448×252 are both 16:9: nothing is cropped, every pixel edge scales by 0.35, so a
+        // pixel centre u goes to (u + ½)·0.35 − ½.
+        let info = &map.camera_info;
+        let k = &frame.1.k;
+        let s = 0.35;
+        let want = [
+            k[0] * s,
+            0.0,
+            (k[2] + 0.5) * s - 0.5,
+            0.0,
+            k[4] * s,
+            (k[5] + 0.5) * s - 0.5,
+            0.0,
+            0.0,
+            1.0,
+        ];
+        for (got, want) in info.k.iter().zip(want) {
+            assert!(
+                (got - want).abs() < 1e-9,
+                "K {:?}, expected {want:?}",
+                info.k
+            );
+        }
+        for (got, want) in [info.p[0], info.p[2], info.p[5], info.p[6]]
+            .into_iter()
+            .zip([want[0], want[2], want[4], want[5]])
+        {
+            assert!((got - want).abs() < 1e-9, "P {:?}", info.p);
+        }
+        assert_eq!((info.width, info.height), (448, 252));
+        assert_eq!(info.header, frame.0.header);
+        assert_eq!(
+            (info.d.clone(), info.distortion_model.as_str()),
+            (frame.1.d.clone(), "plumb_bob")
+        );
+    }
+
+    // A burst far faster than the model: the newest frame is answered, stale ones are dropped.
+    for frame in &frames {
+        send(&images, &infos, frame).await;
+    }
+    let newest = frames.last().unwrap().0.header.stamp.clone();
+    let mut answered = Vec::new();
+    while let Some(map) = next_map(&maps, Duration::from_secs(5)).await {
+        answered.push(map.header.stamp);
+    }
+    if answered.last() != Some(&newest) {
+        // Best effort lost the newest frame of the burst; one resend must be answered.
+        answer_to(&images, &infos, &maps, frames.last().unwrap()).await;
+    } else {
+        assert!(
+            answered.len() < frames.len(),
+            "a burst of {} frames was queued, not dropped: {answered:?}",
+            frames.len()
+        );
+    }
+
+    // The per-frame latency on /diagnostics.
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let (array, _) = tokio::time::timeout_at(deadline, diagnostics.async_take())
+            .await
+            .expect("no latency status on /diagnostics")
+            .unwrap();
+        if let Some(status) = array.status.iter().find(|s| s.name.ends_with(": latency"))
+            && let Some(ms) = status.values.iter().find(|v| v.key == "latency_ms")
+        {
+            let ms: f64 = ms.value.parse().unwrap();
+            assert!(ms > 0.0 && ms < 60_000.0, "{status:?}");
+            break;
+        }
+    }
+}
