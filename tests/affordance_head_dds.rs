@@ -1,49 +1,13 @@
 //! affordance_head over real DDS: each FeatureMap published on `/radio/features` to the running node yields
 //! exactly one HeadingScores and one heatmap, both with the FeatureMap's (the image's) stamp.
 
+use farsight_graph_tests::{StopOnDrop, bin, ns};
 use std::collections::BTreeMap;
-use std::process::{Child, Command};
+use std::process::Command;
 use std::time::Duration;
 
-use farsight_msgs::{
-    FeatureMap, HeadingScores, builtin_interfaces::msg::Time, sensor_msgs::msg::Image,
-};
+use farsight_msgs::{FeatureMap, HeadingScores, sensor_msgs::msg::Image};
 use farsight_node::{NoParams, RosArgs, Shell, qos};
-
-struct StopOnDrop(Child);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        let _ = Command::new("kill")
-            .args(["-INT", &self.0.id().to_string()])
-            .status();
-        let _ = self.0.wait();
-    }
-}
-
-fn bin(name: &str) -> std::path::PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let path = exe.parent().unwrap().parent().unwrap().join(name);
-    assert!(
-        path.exists(),
-        "{} is not built: run `cargo xtask test`",
-        path.display()
-    );
-    path
-}
-
-/// ONNX Runtime: `$ORT_DYLIB_PATH`, else the one `cargo xtask setup` unpacks into the checkout.
-fn onnxruntime() -> String {
-    std::env::var("ORT_DYLIB_PATH").unwrap_or_else(|_| {
-        let path =
-            farsight_testkit::repo_root().join(".cache/onnxruntime/libonnxruntime.so.1.31.1");
-        path.display().to_string()
-    })
-}
-
-fn ns(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
-}
 
 #[tokio::test(flavor = "multi_thread")]
 async fn each_feature_map_gives_one_heading_scores_and_one_heatmap_with_its_stamp() {
@@ -55,7 +19,13 @@ async fn each_feature_map_gives_one_heading_scores_and_one_heatmap_with_its_stam
         Command::new(bin("affordance_head"))
             .args(["--ros-args", "-p"])
             .arg(format!("decoder_path:={}", model.display()))
-            .args(["-p", &format!("onnxruntime_library:={}", onnxruntime())])
+            .args([
+                "-p",
+                &format!(
+                    "onnxruntime_library:={}",
+                    farsight_testkit::onnxruntime_library().display()
+                ),
+            ])
             .spawn()
             .unwrap(),
     );

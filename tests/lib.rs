@@ -1,10 +1,100 @@
 //! Shared pieces of the graph tests: one sample of every message type the nodes use, filled with values
 //! that exercise CDR alignment (odd-length strings before 8-byte fields), NaN, non-ASCII text and large arrays.
 
+use std::process::{Child, Command};
+
+use farsight_msgs::sensor_msgs::msg::{CameraInfo, Image};
+use farsight_msgs::std_msgs::msg::Header;
 use farsight_msgs::{
     CostMap, FeatureMap, HeadingScores, RosMessage, ackermann_msgs, builtin_interfaces,
     diagnostic_msgs, geometry_msgs, nav_msgs, rosgraph_msgs, sensor_msgs, std_msgs,
 };
+
+/// A node process under test, stopped with SIGINT (as the launcher would) and reaped when dropped.
+pub struct StopOnDrop(pub Child);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-INT", &self.0.id().to_string()])
+            .status();
+        let _ = self.0.wait();
+    }
+}
+
+/// A workspace binary, from target/<profile>/ next to the running test's deps/ folder.
+pub fn bin(name: &str) -> std::path::PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    let path = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>/deps")
+        .join(name);
+    assert!(
+        path.exists(),
+        "{} is not built: run `cargo xtask test` (it builds all binaries first)",
+        path.display()
+    );
+    path
+}
+
+/// A ROS time in nanoseconds.
+pub fn ns(t: &builtin_interfaces::msg::Time) -> i64 {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+}
+
+/// One ORFD frame: its image and its CameraInfo (`cam_K` from calib/<stamp>.txt), stamped by its file name
+/// (milliseconds).
+pub fn orfd_frame(png: &std::path::Path) -> (Image, CameraInfo) {
+    let ms: i64 = png.file_stem().unwrap().to_str().unwrap().parse().unwrap();
+    let header = Header {
+        stamp: builtin_interfaces::msg::Time {
+            sec: (ms / 1000) as i32,
+            nanosec: (ms % 1000) as u32 * 1_000_000,
+        },
+        frame_id: "camera_optical".into(),
+    };
+    let calib = png
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("calib")
+        .join(format!("{ms}.txt"));
+    let text = std::fs::read_to_string(calib).unwrap();
+    let k: Vec<f64> = text
+        .lines()
+        .find_map(|l| l.strip_prefix("cam_K:"))
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let rgb = image::open(png).unwrap().into_rgb8();
+    let (width, height) = rgb.dimensions();
+    let info = CameraInfo {
+        header: header.clone(),
+        width,
+        height,
+        distortion_model: "plumb_bob".into(),
+        d: vec![0.0; 5],
+        k: k.clone().try_into().unwrap(),
+        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: [
+            k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
+        ..Default::default()
+    };
+    let image = Image {
+        header,
+        width,
+        height,
+        encoding: "rgb8".into(),
+        step: width * 3,
+        data: rgb.into_raw(),
+        ..Default::default()
+    };
+    (image, info)
+}
 
 /// A message encoded by farsight, with what a peer needs to decode it on its own.
 pub struct Sample {

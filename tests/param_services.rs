@@ -2,7 +2,8 @@
 //! rcl_interfaces services, applies a valid change (the talker's rate follows), and refuses an invalid or
 //! unknown one with the same message a bad parameter file gets.
 
-use std::process::{Child, Command, Stdio};
+use farsight_graph_tests::StopOnDrop;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use farsight_msgs::FeatureMap;
@@ -13,15 +14,6 @@ use ros2_client::{
     Context, Message, Name, Node, NodeName, NodeOptions, Parameter, ParameterValue, ServiceMapping,
     ServiceTypeName, service::Client,
 };
-
-struct KillOnDrop(Child);
-
-impl Drop for KillOnDrop {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 async fn call<Req: Message + 'static, Resp: Message + 'static>(
     node: &Node,
@@ -73,7 +65,7 @@ async fn get_and_set_parameters_over_dds() {
         "{} is not built: run `cargo xtask test`",
         talker.display()
     );
-    let _talker = KillOnDrop(
+    let _talker = StopOnDrop(
         Command::new(talker)
             .args([
                 "--ros-args",

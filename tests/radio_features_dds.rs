@@ -3,94 +3,18 @@
 //! the model's shape and the CameraInfo rescaled to what the model saw; a burst of frames faster than the
 //! model is answered for the newest frame, the stale ones dropped; the latency is on /diagnostics.
 
-use std::process::{Child, Command, Stdio};
+use farsight_graph_tests::{StopOnDrop, bin, orfd_frame};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use farsight_msgs::{
     FeatureMap,
-    builtin_interfaces::msg::Time,
     diagnostic_msgs::msg::DiagnosticArray,
     sensor_msgs::msg::{CameraInfo, Image},
-    std_msgs::msg::Header,
 };
 use farsight_node::{NoParams, RosArgs, Shell, qos};
 use farsight_testkit::{repo_root, shared_data};
 use ros2_client::{Publisher, Subscription};
-
-struct StopOnDrop(Child);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        let _ = Command::new("kill")
-            .args(["-INT", &self.0.id().to_string()])
-            .status();
-        let _ = self.0.wait();
-    }
-}
-
-fn bin(name: &str) -> std::path::PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let path = exe.parent().unwrap().parent().unwrap().join(name);
-    assert!(
-        path.exists(),
-        "{} is not built: run `cargo xtask test`",
-        path.display()
-    );
-    path
-}
-
-/// One ORFD frame: its image and its CameraInfo (`cam_K` from calib/<stamp>.txt), stamped by its file name
-/// (milliseconds).
-fn orfd_frame(png: &std::path::Path) -> (Image, CameraInfo) {
-    let ms: i64 = png.file_stem().unwrap().to_str().unwrap().parse().unwrap();
-    let header = Header {
-        stamp: Time {
-            sec: (ms / 1000) as i32,
-            nanosec: (ms % 1000) as u32 * 1_000_000,
-        },
-        frame_id: "camera_optical".into(),
-    };
-    let calib = png
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("calib")
-        .join(format!("{ms}.txt"));
-    let text = std::fs::read_to_string(calib).unwrap();
-    let k: Vec<f64> = text
-        .lines()
-        .find_map(|l| l.strip_prefix("cam_K:"))
-        .unwrap()
-        .split_whitespace()
-        .map(|v| v.parse().unwrap())
-        .collect();
-    let rgb = image::open(png).unwrap().into_rgb8();
-    let (width, height) = rgb.dimensions();
-    let info = CameraInfo {
-        header: header.clone(),
-        width,
-        height,
-        distortion_model: "plumb_bob".into(),
-        d: vec![0.0; 5],
-        k: k.clone().try_into().unwrap(),
-        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [
-            k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0,
-        ],
-        ..Default::default()
-    };
-    let image = Image {
-        header,
-        width,
-        height,
-        encoding: "rgb8".into(),
-        step: width * 3,
-        data: rgb.into_raw(),
-        ..Default::default()
-    };
-    (image, info)
-}
 
 async fn send(
     images: &Publisher<Image>,
@@ -166,12 +90,7 @@ async fn orfd_frames_give_one_feature_map_each() {
     node.current_dir(&root)
         .args(["--ros-args", "--params-file", "params/radio_features.yaml"])
         .stdout(Stdio::null());
-    if std::env::var_os("ORT_DYLIB_PATH").is_none() {
-        node.env(
-            "ORT_DYLIB_PATH",
-            root.join(".cache/onnxruntime/libonnxruntime.so.1.31.1"),
-        );
-    }
+    node.env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library());
     let _node = StopOnDrop(node.spawn().unwrap());
 
     // One frame at a time: each gets its own FeatureMap.

@@ -2,13 +2,13 @@
 //! message stamps, in simulated time), and in lockstep a scripted commander gets bit-identical odometry on two
 //! runs.
 
+use farsight_graph_tests::{StopOnDrop, bin, ns};
 use std::collections::BTreeMap;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use farsight_msgs::{
     ackermann_msgs::msg::{AckermannDrive, AckermannDriveStamped},
-    builtin_interfaces::msg::Time,
     nav_msgs::msg::Odometry,
     rosgraph_msgs::msg::Clock,
     sensor_msgs::msg::{CameraInfo, Image, Imu, NavSatFix, PointCloud2},
@@ -16,32 +16,6 @@ use farsight_msgs::{
 use farsight_node::{NoParams, RosArgs, Shell, qos};
 use futures::StreamExt;
 use ros2_client::Subscription;
-
-struct StopOnDrop(Child);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        let _ = Command::new("kill")
-            .args(["-INT", &self.0.id().to_string()])
-            .status();
-        let _ = self.0.wait();
-    }
-}
-
-fn bin(name: &str) -> std::path::PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let path = exe.parent().unwrap().parent().unwrap().join(name);
-    assert!(
-        path.exists(),
-        "{} is not built: run `cargo xtask test`",
-        path.display()
-    );
-    path
-}
-
-fn ns(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
-}
 
 fn probe(name: &str) -> Shell<NoParams> {
     Shell::start(name, RosArgs::parse([name.to_owned()]).unwrap()).unwrap()

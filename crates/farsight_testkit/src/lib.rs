@@ -50,6 +50,14 @@ pub fn isolated_dds_domain() -> u16 {
         .unwrap_or_else(|_| panic!("ROS_DOMAIN_ID={domain} is not a number"))
 }
 
+/// The ONNX Runtime shared library: `$ORT_DYLIB_PATH`, else the one `cargo xtask setup` unpacks into the
+/// checkout.
+pub fn onnxruntime_library() -> PathBuf {
+    std::env::var_os("ORT_DYLIB_PATH")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join(".cache/onnxruntime/libonnxruntime.so.1.31.1"))
+}
+
 /// The Python interpreter of the project's venv (`FARSIGHT_PYTHON`, else `.venv/bin/python`).
 pub fn python() -> PathBuf {
     let path = std::env::var_os("FARSIGHT_PYTHON")

@@ -8,13 +8,7 @@ use affordance_head::{AffordanceHead, HeadParams, OrtDecoder};
 use farsight_msgs::FeatureMap;
 
 fn main() {
-    let library = std::env::var("ORT_DYLIB_PATH").unwrap_or_else(|_| {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../.cache/onnxruntime/libonnxruntime.so.1.31.1"
-        )
-        .into()
-    });
+    let library = farsight_testkit::onnxruntime_library().display().to_string();
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("decoder.onnx");
     std::fs::write(

@@ -4,20 +4,6 @@
 use affordance_head::{AffordanceHead, Decoder, HeadParams, OrtDecoder};
 use farsight_decoder::{Conv2d, Decoder as Layers, UPSAMPLE};
 
-/// ONNX Runtime: `$ORT_DYLIB_PATH`, else the one `cargo xtask setup` unpacks into the checkout.
-fn onnxruntime() -> String {
-    std::env::var("ORT_DYLIB_PATH").unwrap_or_else(|_| {
-        let path =
-            farsight_testkit::repo_root().join(".cache/onnxruntime/libonnxruntime.so.1.31.1");
-        assert!(
-            path.exists(),
-            "{} is missing: run `cargo xtask setup`",
-            path.display()
-        );
-        path.display().to_string()
-    })
-}
-
 /// Same-padded stride-1 convolution, CHW.
 fn conv(c: &Conv2d, x: &[f32], h: usize, w: usize) -> Vec<f32> {
     let (k, pad) = (c.kernel, c.kernel / 2);
@@ -96,7 +82,14 @@ fn export(channels: usize, seed: u64) -> (Layers, tempfile::NamedTempFile) {
 #[test]
 fn onnx_runtime_output_equals_the_reference_layers() {
     let (layers, file) = export(12, 5);
-    let mut decoder = OrtDecoder::load(file.path(), 1, &onnxruntime()).unwrap();
+    let mut decoder = OrtDecoder::load(
+        file.path(),
+        1,
+        &farsight_testkit::onnxruntime_library()
+            .display()
+            .to_string(),
+    )
+    .unwrap();
     assert_eq!(decoder.channels(), 12);
     assert!(
         decoder.is_untrained(),
@@ -149,7 +142,14 @@ fn onnx_checker_accepts_the_export() {
 #[test]
 fn the_core_runs_the_exported_decoder_and_refuses_other_channel_counts() {
     let (_, file) = export(16, 1);
-    let decoder = OrtDecoder::load(file.path(), 1, &onnxruntime()).unwrap();
+    let decoder = OrtDecoder::load(
+        file.path(),
+        1,
+        &farsight_testkit::onnxruntime_library()
+            .display()
+            .to_string(),
+    )
+    .unwrap();
     let mut head = AffordanceHead::new(&HeadParams::default(), decoder);
     let mut map = farsight_msgs::FeatureMap {
         channels: 16,
