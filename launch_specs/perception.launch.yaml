@@ -1,4 +1,5 @@
-# Perception: camera images to VFM features on /radio/features.
+# Perception: camera images to VFM features on /radio/features, and those to heading scores on
+# /affordance/heading_scores (+ the heatmap on /affordance/heatmap).
 #   farsight launch launch_specs/perception.launch.yaml threads:=4
 # Camera topics: /camera/image_raw (or /camera/image_raw/compressed) and /camera/camera_info, e.g. from
 # viking_sim.launch.yaml or a camera driver.
@@ -23,3 +24,11 @@ launch:
       value: $(var model_path)
     - name: threads
       value: $(var threads)
+- node:
+    pkg: affordance_head
+    exec: affordance_head
+    name: affordance_head
+    respawn: "true"
+    respawn_delay: 2.0
+    param:
+    - from: params/affordance_head.yaml

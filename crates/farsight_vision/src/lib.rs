@@ -13,5 +13,5 @@ pub mod preprocess;
 
 pub use frame::{Frame, FrameError, Pixels};
 pub use geometry::{Fit, Placement};
-pub use model::{Model, ModelError, Provider};
+pub use model::{Model, ModelError, Provider, environment};
 pub use preprocess::{Normalize, Preprocessor};

@@ -90,13 +90,18 @@ fn runtime(e: impl std::fmt::Display) -> ModelError {
     ModelError::Runtime(e.to_string())
 }
 
-/// The process's one ONNX Runtime environment (the library can be loaded only once).
-fn environment() -> Result<&'static Environment, ModelError> {
+/// The process's one ONNX Runtime environment (the library can be loaded only once, so every model of the
+/// process, VFM or decoder, goes through here). `library` is the libonnxruntime to load; empty means
+/// `$ORT_DYLIB_PATH`. The first call decides which library the process uses.
+pub fn environment(library: &str) -> Result<&'static Environment, ModelError> {
     static ENV: OnceLock<Result<Environment, String>> = OnceLock::new();
     ENV.get_or_init(|| {
-        let path = std::env::var_os("ORT_DYLIB_PATH")
-            .filter(|p| !p.is_empty())
-            .ok_or_else(|| ModelError::NoRuntime.to_string())?;
+        let path = match library {
+            "" => std::env::var_os("ORT_DYLIB_PATH")
+                .filter(|p| !p.is_empty())
+                .ok_or_else(|| ModelError::NoRuntime.to_string())?,
+            given => given.into(),
+        };
         ort::init_from(&path)
             .map_err(|e| e.to_string())?
             .with_name("farsight")
@@ -132,7 +137,7 @@ impl Model {
                     .into(),
             });
         }
-        let env = environment()?;
+        let env = environment("")?;
         let load = |error: ort::Error| ModelError::Load {
             path: path.to_owned(),
             error: error.to_string(),

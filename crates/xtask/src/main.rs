@@ -226,10 +226,36 @@ fn raise_socket_buffers() {
     }
 }
 
+/// The affordance decoder affordance_head loads by default: until training lands, the untrained seeded one
+/// that `farsight_decoder` exports (384 input channels, DINOv2-S/14's).
+fn setup_decoder() -> Result<()> {
+    let decoder = root().join(".cache/models/affordance_decoder_untrained.onnx");
+    if decoder.exists() {
+        return Ok(());
+    }
+    eprintln!(
+        "xtask: exporting the untrained affordance decoder to {}",
+        decoder.display()
+    );
+    run(Command::new("cargo")
+        .current_dir(root())
+        .args([
+            "run",
+            "--quiet",
+            "-p",
+            "farsight_decoder",
+            "--example",
+            "export_decoder",
+            "--",
+        ])
+        .arg(&decoder))
+}
+
 fn setup() -> Result<PathBuf> {
     setup_venv()?;
     raise_socket_buffers();
     setup_model()?;
+    setup_decoder()?;
     setup_onnxruntime()
 }
 

@@ -8,7 +8,9 @@ use affordance_head::{AffordanceHead, HeadParams, OrtDecoder};
 use farsight_msgs::FeatureMap;
 
 fn main() {
-    let library = farsight_testkit::onnxruntime_library().display().to_string();
+    let library = farsight_testkit::onnxruntime_library()
+        .display()
+        .to_string();
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("decoder.onnx");
     std::fs::write(

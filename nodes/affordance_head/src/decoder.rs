@@ -1,41 +1,10 @@
 //! The decoder f^A_θ run by ONNX Runtime (ort, load-dynamic).
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 
-use ort::{environment::Environment, session::Session, value::TensorRef};
+use ort::{session::Session, value::TensorRef};
 
 use crate::{Decoder, Logits};
-
-/// ort allows one environment per process; the first decoder loaded picks the library.
-static ENVIRONMENT: OnceLock<Result<Environment, String>> = OnceLock::new();
-
-fn environment(library: &Path) -> Result<&'static Environment, String> {
-    ENVIRONMENT
-        .get_or_init(|| {
-            ort::init_from(library)
-                .map_err(|e| format!("cannot load ONNX Runtime from {}: {e}", library.display()))?
-                .with_name("affordance_head")
-                .build()
-                .map_err(|e| format!("ONNX Runtime environment: {e}"))
-        })
-        .as_ref()
-        .map_err(Clone::clone)
-}
-
-/// `library`, else `$ORT_DYLIB_PATH` (ort would otherwise panic looking for a system-wide library).
-fn library_path(library: &str) -> Result<PathBuf, String> {
-    let path = if library.is_empty() {
-        std::env::var("ORT_DYLIB_PATH").map_err(|_| {
-            "no ONNX Runtime library: set onnxruntime_library or ORT_DYLIB_PATH (`cargo xtask setup` \
-             unpacks one into .cache/onnxruntime/)"
-                .to_owned()
-        })?
-    } else {
-        library.to_owned()
-    };
-    Ok(PathBuf::from(path))
-}
 
 /// An ONNX decoder with input [1, C, h, w] (C fixed) and one output [1, 1, H', W'].
 pub struct OrtDecoder {
@@ -47,7 +16,7 @@ pub struct OrtDecoder {
 impl OrtDecoder {
     /// Loads `model` with `threads` intra-op threads, from ONNX Runtime `library` (empty = `$ORT_DYLIB_PATH`).
     pub fn load(model: &Path, threads: usize, library: &str) -> Result<Self, String> {
-        let env = environment(&library_path(library)?)?;
+        let env = farsight_vision::environment(library).map_err(|e| e.to_string())?;
         let fail = |e: ort::Error| format!("decoder {}: {e}", model.display());
         let session = Session::builder(env)
             .map_err(fail)?
