@@ -43,6 +43,20 @@ pub fn ns(t: &builtin_interfaces::msg::Time) -> i64 {
     i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
 }
 
+/// The six real ORFD frames with their CameraInfo, in time order, or `None` (after a SKIP message) without
+/// ../shared/data.
+pub fn orfd_frames() -> Option<Vec<(Image, CameraInfo)>> {
+    let dir = farsight_testkit::shared_data("camera/orfd_offroad/y0613_1242/image_data")?;
+    let mut pngs: Vec<_> = std::fs::read_dir(&dir)
+        .ok()?
+        .map(|e| e.expect("directory entry").path())
+        .collect();
+    pngs.sort();
+    let frames: Vec<_> = pngs.iter().map(|p| orfd_frame(p)).collect();
+    assert_eq!(frames.len(), 6, "the ORFD sample has six frames");
+    Some(frames)
+}
+
 /// One ORFD frame: its image and its CameraInfo (`cam_K` from calib/<stamp>.txt), stamped by its file name
 /// (milliseconds).
 pub fn orfd_frame(png: &std::path::Path) -> (Image, CameraInfo) {

@@ -6,27 +6,20 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use farsight_graph_tests::{StopOnDrop, bin, ns, orfd_frame};
+use farsight_graph_tests::{StopOnDrop, bin, ns, orfd_frames};
 use farsight_msgs::{
     HeadingScores,
     sensor_msgs::msg::{CameraInfo, Image},
 };
 use farsight_node::{NoParams, RosArgs, Shell, qos};
-use farsight_testkit::{repo_root, shared_data};
+use farsight_testkit::repo_root;
 
 #[tokio::test(flavor = "multi_thread")]
 async fn orfd_frames_give_one_heading_scores_each() {
     farsight_testkit::isolated_dds_domain();
-    let Some(dir) = shared_data("camera/orfd_offroad/y0613_1242/image_data") else {
+    let Some(frames) = orfd_frames() else {
         return;
     };
-    let mut pngs: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    pngs.sort();
-    let frames: Vec<(Image, CameraInfo)> = pngs.iter().map(|p| orfd_frame(p)).collect();
-    assert_eq!(frames.len(), 6);
 
     let mut shell =
         Shell::<NoParams>::start("camera", RosArgs::parse(["camera".to_owned()]).unwrap()).unwrap();

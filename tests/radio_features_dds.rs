@@ -3,7 +3,7 @@
 //! the model's shape and the CameraInfo rescaled to what the model saw; a burst of frames faster than the
 //! model is answered for the newest frame, the stale ones dropped; the latency is on /diagnostics.
 
-use farsight_graph_tests::{StopOnDrop, bin, orfd_frame};
+use farsight_graph_tests::{StopOnDrop, bin, orfd_frames};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -13,7 +13,7 @@ use farsight_msgs::{
     sensor_msgs::msg::{CameraInfo, Image},
 };
 use farsight_node::{NoParams, RosArgs, Shell, qos};
-use farsight_testkit::{repo_root, shared_data};
+use farsight_testkit::repo_root;
 use ros2_client::{Publisher, Subscription};
 
 async fn send(
@@ -57,16 +57,9 @@ async fn answer_to(
 #[tokio::test(flavor = "multi_thread")]
 async fn orfd_frames_give_one_feature_map_each() {
     farsight_testkit::isolated_dds_domain();
-    let Some(dir) = shared_data("camera/orfd_offroad/y0613_1242/image_data") else {
+    let Some(frames) = orfd_frames() else {
         return;
     };
-    let mut pngs: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    pngs.sort();
-    let frames: Vec<_> = pngs.iter().map(|p| orfd_frame(p)).collect();
-    assert_eq!(frames.len(), 6);
 
     let mut shell: Shell<NoParams> = Shell::start(
         "camera_probe",
