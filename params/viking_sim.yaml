@@ -14,3 +14,5 @@
     camera: 512x272         # 1024x544 (TartanDrive 2.0) | 512x272 | 256x136
     lockstep_timeout_s: 10.0
     noise_seed: 1
+    report_dir: episodes    # a course's episode report goes here: <course>.json and <course>.png
+    exit_after_episode: true  # end the node when a course's episode is over

@@ -3,6 +3,7 @@
 //!
 //! Everything here reads the true cost map, so nothing in the deployed graph or the label pipeline may use it.
 
+pub mod agreement;
 pub mod course;
 pub mod drivers;
 pub mod evaluate;

@@ -171,6 +171,10 @@ pub struct EpisodeReport {
     pub optimal_path: Vec<[f64; 2]>,
     pub start: Pose2,
     pub goal: [f64; 2],
+    /// The local cost map's rank agreement with the true cost, sampled through the episode (a simulator that
+    /// listens to the graph's cost map fills it in).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub costmap_agreement: Vec<crate::agreement::Agreement>,
 }
 
 impl EpisodeReport {
@@ -365,6 +369,7 @@ impl<R: std::ops::Deref<Target = Referee>> EpisodeRecorder<R> {
             optimal_path: optimal.points.clone(),
             start: self.referee.course.start,
             goal: [self.referee.course.goal.x, self.referee.course.goal.y],
+            costmap_agreement: Vec::new(),
         }
     }
 }

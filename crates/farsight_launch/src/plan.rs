@@ -79,6 +79,8 @@ pub struct NodeSpec {
     pub arguments: Vec<String>,
     pub respawn: bool,
     pub respawn_delay: Duration,
+    /// `on_exit: shutdown`: the launch stops when this node ends for good.
+    pub shutdown_on_exit: bool,
 }
 
 impl NodeSpec {
@@ -355,6 +357,19 @@ impl Context<'_> {
             }
         };
 
+        let shutdown_on_exit = match &decl.on_exit {
+            None => false,
+            Some(spanned) => match self.expand(&spanned.value, at(spanned))?.as_str() {
+                "shutdown" => true,
+                other => {
+                    return Err((
+                        at(spanned),
+                        format!("on_exit must be `shutdown`, not `{other}`"),
+                    ));
+                }
+            },
+        };
+
         let spec = NodeSpec {
             name,
             namespace,
@@ -362,6 +377,7 @@ impl Context<'_> {
             arguments,
             respawn,
             respawn_delay,
+            shutdown_on_exit,
         };
         let fqn = spec.fully_qualified_name();
         if let Some(first) = self.node_lines.get(&fqn) {

@@ -49,6 +49,9 @@ pub(crate) struct NodeDecl {
     pub param: Vec<Spanned<ParamDecl>>,
     #[serde(default)]
     pub remap: Vec<Spanned<RemapDecl>>,
+    /// `shutdown`: when this node ends (and is not respawned), the whole launch stops, as ros2 launch's
+    /// `on_exit="shutdown"`.
+    pub on_exit: Option<Spanned<String>>,
     /// ros2 launch's `screen`/`log` choice; farsight always forwards output, prefixed, to its own stdout/stderr.
     #[serde(rename = "output")]
     pub _output: Option<IgnoredAny>,

@@ -50,7 +50,8 @@ impl Default for RunOptions {
 /// How a launch ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Outcome {
-    /// True when a shutdown was asked for; false when every node ended on its own.
+    /// True when a shutdown was asked for (a signal, or a node with `on_exit: shutdown` ended); false when
+    /// every node ended on its own.
     pub stop_requested: bool,
     /// Nodes that did not exit on SIGINT within the grace period and had to get SIGTERM or SIGKILL.
     pub escalated: Vec<String>,
@@ -112,6 +113,11 @@ pub async fn run_until(
             joined = supervisors.join_next() => match joined {
                 None => break,
                 Some(Ok(End::Stopped { escalated: true, name })) => outcome.escalated.push(name),
+                Some(Ok(End::Exited { shutdown: true, name })) if !outcome.stop_requested => {
+                    info!("{name} ended and has on_exit: shutdown; stopping all nodes");
+                    outcome.stop_requested = true;
+                    let _ = stop_tx.send(true);
+                }
                 Some(Ok(_)) => {}
                 // A panicking supervisor dropped its child, and kill_on_drop has killed it.
                 Some(Err(e)) => error!("a node supervisor failed: {e}"),
@@ -126,8 +132,8 @@ pub async fn run_until(
 }
 
 enum End {
-    /// Ended on its own and will not be restarted.
-    Exited,
+    /// Ended on its own and will not be restarted; `shutdown` when that ends the launch.
+    Exited { name: String, shutdown: bool },
     /// Stopped by the shutdown; `escalated` when SIGINT was not enough.
     Stopped { name: String, escalated: bool },
 }
@@ -188,7 +194,10 @@ async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Durat
             }
         }
         if !node.respawn {
-            return End::Exited;
+            return End::Exited {
+                name: node.name.clone(),
+                shutdown: node.shutdown_on_exit,
+            };
         }
         let delay = backoff.next_delay(started.elapsed());
         info!(node = name, "restarting in {:.3} s", delay.as_secs_f64());

@@ -117,6 +117,7 @@ fn the_example_becomes_the_command_line_ros2_launch_would_pass() {
             ]),
             respawn: true,
             respawn_delay: Duration::from_millis(1500),
+            shutdown_on_exit: false,
         }]
     );
     assert_eq!(plan.nodes[0].fully_qualified_name(), "/demo/talker");

@@ -5,10 +5,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use farsight_courses::agreement::{Agreement, LocalMap, agreement};
 use farsight_courses::{
     Course, EpisodeRecorder, EpisodeReport, Intervention, Outcome, ProtocolParams, Referee, Step,
     render,
 };
+use farsight_msgs::CostMap;
 use farsight_world::{Grid, Pose2, World, truth::true_cost};
 
 #[derive(Debug, thiserror::Error)]
@@ -35,7 +37,12 @@ pub struct Episode {
     true_cost: Grid<f32>,
     report_dir: PathBuf,
     written: bool,
+    /// The graph's cost map against the truth, every [`AGREEMENT_PERIOD_S`] of episode time.
+    agreement: Vec<Agreement>,
 }
+
+/// How often the cost map's agreement with the true cost is sampled [s of episode time].
+const AGREEMENT_PERIOD_S: f64 = 10.0;
 
 impl Episode {
     pub fn new(
@@ -56,6 +63,7 @@ impl Episode {
             true_cost: cost,
             report_dir: report_dir.to_owned(),
             written: false,
+            agreement: Vec::new(),
         })
     }
 
@@ -74,13 +82,43 @@ impl Episode {
     }
 
     pub fn report(&self) -> EpisodeReport {
-        self.recorder.report()
+        EpisodeReport {
+            costmap_agreement: self.agreement.clone(),
+            ..self.recorder.report()
+        }
+    }
+
+    /// Compares the graph's cost map with the true cost (evaluation only: the result goes into the report,
+    /// never back into the graph), at most once per [`AGREEMENT_PERIOD_S`].
+    pub fn observe_costmap(&mut self, t_s: f64, map: &CostMap) {
+        let t = self.recorder.episode_time(t_s);
+        if self
+            .agreement
+            .last()
+            .is_some_and(|a| t - a.time_s < AGREEMENT_PERIOD_S)
+        {
+            return;
+        }
+        let info = &map.info;
+        let local = LocalMap {
+            origin: [info.origin.position.x, info.origin.position.y],
+            resolution: f64::from(info.resolution),
+            width: info.width as usize,
+            height: info.height as usize,
+            cost: &map.cost,
+        };
+        if map.cost.len() != local.width * local.height {
+            return;
+        }
+        if let Some(a) = agreement(&local, &self.true_cost, t) {
+            self.agreement.push(a);
+        }
     }
 
     /// Writes `<course>.json` and `<course>.png` (the driven path, interventions and the optimal path over
     /// the true cost) into the report folder, once.
     pub fn write(&mut self) -> Result<Vec<PathBuf>, EpisodeError> {
-        let report = self.recorder.report();
+        let report = self.report();
         let fail = |path: &Path, e: &dyn std::fmt::Display| EpisodeError::Write {
             path: path.to_owned(),
             reason: e.to_string(),

@@ -1,10 +1,13 @@
 //! viking_sim's ROS shell: publishes the simulated Viking's sensors on the real drivers' topics and drives it
 //! from `/viking/cmd`, in real time, faster than real time, or in lockstep with the graph.
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use farsight_msgs::{
+    CostMap,
     ackermann_msgs::msg::AckermannDriveStamped,
+    geometry_msgs::msg::PoseStamped,
     nav_msgs::msg::Odometry,
     rosgraph_msgs::msg::Clock,
     sensor_msgs::msg::{CameraInfo, Image, Imu, NavSatFix, PointCloud2},
@@ -12,7 +15,7 @@ use farsight_msgs::{
 use farsight_node::{Shell, qos, system_now_ns};
 use farsight_vehicle::EventKind;
 use ros2_client::{Publisher, Subscription};
-use viking_sim::{Output, Scenario, Sim, SimEvent, SimParams};
+use viking_sim::{Output, Scenario, Sim, SimEvent, SimParams, messages};
 
 struct Publishers {
     clock: Publisher<Clock>,
@@ -143,12 +146,27 @@ async fn await_answer(
 fn main() -> std::process::ExitCode {
     farsight_node::run("viking_sim", |mut shell: Shell<SimParams>| async move {
         let params = shell.params.borrow().clone();
-        let scenario =
-            tokio::task::block_in_place(|| Scenario::procedural(params.world_seed as u64))?;
+        let scenario = tokio::task::block_in_place(|| {
+            if params.course.is_empty() {
+                Scenario::procedural(params.world_seed as u64)
+            } else {
+                Scenario::course(Path::new(&params.course))
+            }
+        })?;
         let mut sim = Sim::new(&params, &scenario)?;
         let publishers = Publishers::new(&mut shell)?;
+        // A course's goal, as the operator would give it: latched, so nodes that start later still get it.
+        let goal_publisher = shell.publisher::<PoseStamped>("/goal_pose", qos::latched())?;
+        if let Some(goal) = scenario.goal {
+            goal_publisher
+                .async_publish(messages::goal_pose(goal, sim.time()))
+                .await
+                .map_err(|e| format!("/goal_pose not published: {e:?}"))?;
+        }
         let commands =
             shell.subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())?;
+        // Evaluation only: the cost map's agreement with the true cost goes into the episode report.
+        let costmaps = shell.subscription::<CostMap>("/salon/costmap", qos::sensor_data())?;
         let lockstep = params.time_mode == "lockstep";
         let pace = match params.time_mode.as_str() {
             "realtime" => Some(1.0),
@@ -156,12 +174,21 @@ fn main() -> std::process::ExitCode {
             _ => None,
         };
         tracing::info!(
-            "world {} ({:.0}×{:.0} m), start ({:.1}, {:.1}), {} mode",
-            params.world_seed,
+            "{} ({:.0}×{:.0} m), start ({:.1}, {:.1}), {}, {} mode",
+            scenario
+                .course
+                .as_ref()
+                .map_or(format!("world {}", params.world_seed), |c| format!(
+                    "course {}",
+                    c.name
+                )),
             scenario.world.heights.size_m()[0],
             scenario.world.heights.size_m()[1],
             scenario.start.x,
             scenario.start.y,
+            scenario.goal.map_or("no goal".to_owned(), |[x, y]| format!(
+                "goal ({x:.1}, {y:.1})"
+            )),
             params.time_mode
         );
         let started = Instant::now();
@@ -180,6 +207,9 @@ fn main() -> std::process::ExitCode {
                     .expect("diagnostics")
                     .on_output(topic, system_now_ns());
             }
+            while let Ok(Some((map, _))) = costmaps.take() {
+                sim.observe_costmap(&map);
+            }
             // In lockstep, commands count only as answers to frames (below).
             while !lockstep && let Ok(Some((cmd, _))) = commands.take() {
                 apply(&mut sim, &cmd);
@@ -189,7 +219,11 @@ fn main() -> std::process::ExitCode {
                 await_answer(&mut sim, &publishers, &commands, &frame, timeout).await;
             }
             for event in sim.advance() {
+                let over = matches!(event, SimEvent::EpisodeFinished(..));
                 log(event);
+                if over && params.exit_after_episode {
+                    return Ok(());
+                }
             }
             if let Some(factor) = pace {
                 let due = started + sim.time().div_f64(factor);

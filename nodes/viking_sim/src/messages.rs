@@ -5,7 +5,8 @@ use std::time::Duration;
 use farsight_msgs::{
     builtin_interfaces::msg::Time,
     geometry_msgs::msg::{
-        Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
+        Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance,
+        Vector3,
     },
     nav_msgs::msg::Odometry,
     sensor_msgs::msg::{Imu, NavSatFix, NavSatStatus},
@@ -14,6 +15,7 @@ use farsight_msgs::{
 use farsight_vehicle::{ImuReading, NavSatFixReading, OdometryReading};
 
 /// Frame ids of the simulated Viking (REP 105: odom → base_link → sensors).
+pub const MAP: &str = "map";
 pub const ODOM: &str = "odom";
 pub const BASE_LINK: &str = "base_link";
 pub const IMU_LINK: &str = "imu_link";
@@ -89,5 +91,16 @@ pub fn nav_sat_fix(r: &NavSatFixReading) -> NavSatFix {
         altitude: r.altitude_m,
         position_covariance: r.position_covariance,
         position_covariance_type: r.position_covariance_type,
+    }
+}
+
+/// A course's goal as the operator gives it: a pose in `map` (which is `odom` in the simulator), facing east.
+pub fn goal_pose([x, y]: [f64; 2], t: Duration) -> PoseStamped {
+    PoseStamped {
+        header: header(t, MAP),
+        pose: Pose {
+            position: Point { x, y, z: 0.0 },
+            orientation: quaternion([0.0, 0.0, 0.0, 1.0]),
+        },
     }
 }

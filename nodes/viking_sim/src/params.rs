@@ -28,6 +28,8 @@ pub struct SimParams {
     pub noise_seed: i64,
     /// Where a course's episode report (`<course>.json`, `<course>.png`) is written.
     pub report_dir: String,
+    /// End the node when a course's episode is over (a launch with `on_exit: shutdown` then ends too).
+    pub exit_after_episode: bool,
 }
 
 impl Default for SimParams {
@@ -47,6 +49,7 @@ impl Default for SimParams {
             lockstep_timeout_s: 10.0,
             noise_seed: 1,
             report_dir: "episodes".into(),
+            exit_after_episode: true,
         }
     }
 }
@@ -117,5 +120,19 @@ mod tests {
             bad.validate().unwrap_err().allowed,
             "realtime, fast or lockstep"
         );
+    }
+
+    #[test]
+    fn the_shipped_parameter_file_holds_the_defaults() {
+        use farsight_node::params::{ParamTable, Source, read_param_file};
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/viking_sim.yaml");
+        let mut table = ParamTable::defaults::<SimParams>();
+        for (key, value) in read_param_file(&file, "/viking_sim").unwrap() {
+            table
+                .set("/viking_sim", &key, value, Source::File(file.clone()))
+                .unwrap();
+        }
+        assert_eq!(table.build::<SimParams>().unwrap(), SimParams::default());
     }
 }

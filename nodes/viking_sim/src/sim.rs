@@ -182,6 +182,14 @@ impl Sim {
             .map_err(|e| SimError::Command(e.to_string()))
     }
 
+    /// The graph's cost map, judged against the true cost for the episode report (on a course).
+    pub fn observe_costmap(&mut self, map: &farsight_msgs::CostMap) {
+        let t = self.time().as_secs_f64();
+        if let Some(episode) = &mut self.episode {
+            episode.observe_costmap(t, map);
+        }
+    }
+
     /// The messages due now (at step 0: everything), without advancing.
     pub fn outputs(&mut self) -> Vec<Output> {
         let now = self.time();
