@@ -340,6 +340,16 @@ pub fn all_samples() -> Vec<Sample> {
             },
             data: vec![-1, 0, 50, 100],
         }),
+        sample(&nav_msgs::msg::Path {
+            header: header("odom", 13),
+            poses: vec![
+                geometry_msgs::msg::PoseStamped {
+                    header: header("odom", 13),
+                    pose: pose(),
+                };
+                3
+            ],
+        }),
         sample(&ackermann_msgs::msg::AckermannDriveStamped {
             header: header("base_link", 14),
             drive: ackermann_msgs::msg::AckermannDrive {

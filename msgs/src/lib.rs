@@ -94,6 +94,7 @@ ros_messages! {
     "std_defs/nav_msgs/" "nav_msgs" "Odometry" => nav_msgs::msg::Odometry;
     "std_defs/nav_msgs/" "nav_msgs" "MapMetaData" => nav_msgs::msg::MapMetaData;
     "std_defs/nav_msgs/" "nav_msgs" "OccupancyGrid" => nav_msgs::msg::OccupancyGrid;
+    "std_defs/nav_msgs/" "nav_msgs" "Path" => nav_msgs::msg::Path;
     "std_defs/ackermann_msgs/" "ackermann_msgs" "AckermannDrive" => ackermann_msgs::msg::AckermannDrive;
     "std_defs/ackermann_msgs/" "ackermann_msgs" "AckermannDriveStamped" => ackermann_msgs::msg::AckermannDriveStamped;
     "std_defs/diagnostic_msgs/" "diagnostic_msgs" "KeyValue" => diagnostic_msgs::msg::KeyValue;

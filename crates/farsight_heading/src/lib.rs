@@ -47,6 +47,18 @@ pub struct Intrinsics {
 }
 
 impl Intrinsics {
+    /// From a `CameraInfo`'s row-major camera matrix K and its image size.
+    pub fn from_k(k: &[f64; 9], width: u32, height: u32) -> Self {
+        Self {
+            fx: k[0],
+            fy: k[4],
+            cx: k[2],
+            cy: k[5],
+            width,
+            height,
+        }
+    }
+
     /// The same camera seen at `width`×`height` (the heatmap's size), for an image resized with half-pixel
     /// alignment (ONNX `half_pixel`, PyTorch `align_corners=False`): f' = f·s, c' = (c + ½)·s − ½.
     pub fn rescaled(&self, width: u32, height: u32) -> Self {

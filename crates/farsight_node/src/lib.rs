@@ -98,6 +98,22 @@ impl RosArgs {
             .collect()
     }
 
+    /// The node's fully-qualified name (`/ns/name`) under `-r __node:=` / `-r __ns:=`.
+    pub fn node_fqn(&self, default_name: &str) -> String {
+        let name = self.node_name(default_name);
+        qualify(&name, &self.namespace(), &name)
+    }
+
+    /// `topic` resolved as [`Shell::resolve`] resolves it for this node, for tools that apply a node's
+    /// command line without joining the graph (bag replay).
+    pub fn resolve(&self, default_name: &str, topic: &str) -> String {
+        let (name, namespace) = (self.node_name(default_name), self.namespace());
+        remapped(
+            &self.remaps(&name, &namespace),
+            qualify(topic, &namespace, &name),
+        )
+    }
+
     /// `--log-level L` (or `--log-level <this node>:=L`), as a tracing level.
     fn log_level(&self, node: &str) -> tracing::Level {
         use ros2args::LogLevel as L;
@@ -127,6 +143,16 @@ fn qualify(name: &str, namespace: &str, node: &str) -> String {
     } else {
         format!("{ns}/{name}")
     }
+}
+
+/// `qualified` after the last `-r from:=to` rule that matches it.
+fn remapped(remaps: &[(String, String)], qualified: String) -> String {
+    remaps
+        .iter()
+        .rev()
+        .find(|(from, _)| *from == qualified)
+        .map(|(_, to)| to.clone())
+        .unwrap_or(qualified)
 }
 
 /// A running node: its ros2-client `Node`, its parameters (updated when `ros2 param set` succeeds) and its
@@ -237,13 +263,7 @@ impl<P: NodeParams> Shell<P> {
 
     /// The fully-qualified topic name after the namespace and `-r from:=to` remaps.
     pub fn resolve(&self, topic: &str) -> String {
-        let qualified = qualify(topic, &self.namespace, &self.name);
-        self.remaps
-            .iter()
-            .rev()
-            .find(|(from, _)| *from == qualified)
-            .map(|(_, to)| to.clone())
-            .unwrap_or(qualified)
+        remapped(&self.remaps, qualify(topic, &self.namespace, &self.name))
     }
 
     fn topic<T: RosMessage>(
@@ -433,6 +453,10 @@ mod tests {
             ]
         );
         assert_eq!(a.log_level("talker"), tracing::Level::DEBUG);
+        assert_eq!(a.node_fqn("default"), "/demo/talker");
+        assert_eq!(a.resolve("default", "features"), "/radio/features");
+        assert_eq!(a.resolve("default", "~/out"), "/x");
+        assert_eq!(a.resolve("default", "other"), "/demo/other");
     }
 
     #[test]

@@ -26,11 +26,15 @@ enum Task {
         #[arg(trailing_var_arg = true)]
         nextest_args: Vec<String>,
     },
-    /// Build and run the demo graph (talker and listener under the launcher) in a private network namespace.
+    /// Drive the simulated Viking over a course with the whole graph (viking_sim and the five nodes), in a
+    /// private network namespace; writes the episode report and picture to episodes/.
     Demo {
-        /// How long the demo runs before it is stopped with SIGINT [s].
-        #[arg(long, default_value_t = 12)]
-        seconds: u64,
+        /// The course to drive.
+        #[arg(long, default_value = "courses/course_1.yaml")]
+        course: PathBuf,
+        /// Wall-clock limit after which the drive is stopped with SIGINT [s].
+        #[arg(long, default_value_t = 1200)]
+        limit_s: u64,
     },
 }
 
@@ -296,38 +300,64 @@ fn test(nextest_args: Vec<String>) -> Result<()> {
     Ok(())
 }
 
-fn demo(seconds: u64) -> Result<()> {
+/// The nodes of `launch_specs/sim.launch.yaml`, built in release for the demo.
+const SIM_GRAPH: [&str; 7] = [
+    "farsight",
+    "viking_sim",
+    "radio_features",
+    "affordance_head",
+    "salon_costmap",
+    "frontier_selector",
+    "mppi_controller",
+];
+
+fn demo(course: &Path, limit_s: u64) -> Result<()> {
     let ort = setup()?;
-    run(Command::new("cargo").current_dir(root()).args([
-        "build",
-        "--release",
-        "-p",
-        "farsight",
-        "-p",
-        "farsight_demo",
-    ]))?;
+    let mut build = Command::new("cargo");
+    build.current_dir(root()).args(["build", "--release"]);
+    for package in SIM_GRAPH {
+        build.args(["-p", package]);
+    }
+    run(&mut build)?;
     let bin = root().join("target/release");
+    let name = course
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .context("the course must be a file such as courses/course_1.yaml")?;
+    let reports = root().join("episodes");
     eprintln!(
-        "xtask: launching launch_specs/feature_demo.launch.yaml for {seconds} s in a private network namespace"
+        "xtask: driving {} with launch_specs/sim.launch.yaml in a private network namespace (at most {limit_s} s)",
+        course.display()
     );
     let mut launch = Command::new(root().join("tests/netns-run"));
     launch
         .arg("timeout")
-        .args(["--signal=INT", "--kill-after=10"])
-        .arg(seconds.to_string())
-        .arg(bin.join("farsight"));
-    launch
-        .args([
-            "launch",
-            "launch_specs/feature_demo.launch.yaml",
-            "--bin-dir",
-        ])
+        .args(["--signal=INT", "--kill-after=20"])
+        .arg(limit_s.to_string())
+        .arg(bin.join("farsight"))
+        .args(["launch", "launch_specs/sim.launch.yaml"])
+        .arg(format!("course:={}", course.display()))
+        .arg(format!("report_dir:={}", reports.display()))
+        .arg("--bin-dir")
         .arg(&bin);
     with_env(&mut launch, &ort);
     let status = launch.status()?;
-    // `timeout` exits 124 after it sent SIGINT, which is how the demo is meant to end.
-    if !(status.success() || status.code() == Some(124)) {
-        bail!("the demo graph failed ({status})");
+    // viking_sim ends the launch when the episode is over; `timeout` (124) means it was cut short, and
+    // viking_sim still wrote the unfinished report on SIGINT.
+    let report = reports.join(format!("{name}.json"));
+    if !report.exists() {
+        bail!(
+            "the drive ended ({status}) without an episode report at {}",
+            report.display()
+        );
+    }
+    eprintln!(
+        "xtask: episode report {} and picture {}",
+        report.display(),
+        report.with_extension("png").display()
+    );
+    if !status.success() {
+        bail!("the drive graph ended badly ({status}); see the log above");
     }
     Ok(())
 }
@@ -338,6 +368,6 @@ fn main() -> Result<()> {
             setup().map(|ort| eprintln!("xtask: ready (ORT_DYLIB_PATH={})", ort.display()))
         }
         Task::Test { nextest_args } => test(nextest_args),
-        Task::Demo { seconds } => demo(seconds),
+        Task::Demo { course, limit_s } => demo(&course, limit_s),
     }
 }

@@ -93,14 +93,7 @@ impl<D: Decoder> AffordanceHead<D> {
             });
         }
         let info = &map.camera_info;
-        let camera = Intrinsics {
-            fx: info.k[0],
-            fy: info.k[4],
-            cx: info.k[2],
-            cy: info.k[5],
-            width: info.width,
-            height: info.height,
-        };
+        let camera = Intrinsics::from_k(&info.k, info.width, info.height);
         // Checked before decoding, so a bad camera costs no inference.
         camera.validate()?;
         let logits = self

@@ -155,14 +155,10 @@ fn main() -> std::process::ExitCode {
         })?;
         let mut sim = Sim::new(&params, &scenario)?;
         let publishers = Publishers::new(&mut shell)?;
-        // A course's goal, as the operator would give it: latched, so nodes that start later still get it.
+        // A course's goal, as the operator would give it: latched, and repeated every second for volatile
+        // readers (as Nav2's) that start later.
         let goal_publisher = shell.publisher::<PoseStamped>("/goal_pose", qos::latched())?;
-        if let Some(goal) = scenario.goal {
-            goal_publisher
-                .async_publish(messages::goal_pose(goal, sim.time()))
-                .await
-                .map_err(|e| format!("/goal_pose not published: {e:?}"))?;
-        }
+        let mut goal_due = Instant::now();
         let commands =
             shell.subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())?;
         // Evaluation only: the cost map's agreement with the true cost goes into the episode report.
@@ -206,6 +202,15 @@ fn main() -> std::process::ExitCode {
                     .lock()
                     .expect("diagnostics")
                     .on_output(topic, system_now_ns());
+            }
+            if let Some(goal) = scenario.goal.filter(|_| Instant::now() >= goal_due) {
+                goal_due = Instant::now() + Duration::from_secs(1);
+                if let Err(e) = goal_publisher
+                    .async_publish(messages::goal_pose(goal, sim.time()))
+                    .await
+                {
+                    tracing::warn!("/goal_pose not published: {e:?}");
+                }
             }
             while let Ok(Some((map, _))) = costmaps.take() {
                 sim.observe_costmap(&map);

@@ -1,0 +1,114 @@
+# The whole graph on the simulated Viking: viking_sim and the five nodes, all on the simulator's /clock.
+#   farsight launch launch_specs/sim.launch.yaml course:=courses/course_1.yaml
+# When the course's episode is over, viking_sim writes its report (<report_dir>/<course>.json and .png) and
+# ends, and with it the launch (on_exit: shutdown).
+launch:
+- arg:
+    name: course
+    default: courses/course_1.yaml
+    description: the course to drive (world, start, goal)
+- arg:
+    name: time_mode
+    default: lockstep
+    description: realtime, fast or lockstep (the world waits for each camera frame's command)
+- arg:
+    name: camera
+    default: 512x272
+    description: camera resolution, 1024x544, 512x272 or 256x136
+- arg:
+    name: report_dir
+    default: episodes
+    description: where the episode report goes
+- arg:
+    name: model_path
+    default: $(find-pkg-share farsight)/.cache/models/dinov2_vits14_backbone.onnx
+    description: the VFM as ONNX (default the DINOv2-S/14 backbone made by `cargo xtask setup`)
+- arg:
+    name: vfm_width
+    default: "224"
+    description: VFM input width [px], a multiple of the patch size (448 on a GPU)
+- arg:
+    name: vfm_height
+    default: "126"
+    description: VFM input height [px], a multiple of the patch size (252 on a GPU)
+- arg:
+    name: use_frontiers
+    default: "true"
+    description: false is the paper's NFE baseline (the waypoint always along the goal heading)
+- node:
+    pkg: viking_sim
+    exec: viking_sim
+    name: viking_sim
+    on_exit: shutdown
+    param:
+    - from: params/viking_sim.yaml
+    - name: course
+      value: $(var course)
+    - name: time_mode
+      value: $(var time_mode)
+    - name: camera
+      value: $(var camera)
+    - name: report_dir
+      value: $(var report_dir)
+- node:
+    pkg: radio_features
+    exec: radio_features
+    name: radio_features
+    respawn: "true"
+    respawn_delay: 2.0
+    param:
+    - from: params/radio_features.yaml
+    - name: use_sim_time
+      value: true
+    - name: model_path
+      value: $(var model_path)
+    - name: input_width
+      value: $(var vfm_width)
+    - name: input_height
+      value: $(var vfm_height)
+    - name: threads
+      value: 1
+- node:
+    pkg: affordance_head
+    exec: affordance_head
+    name: affordance_head
+    respawn: "true"
+    respawn_delay: 2.0
+    param:
+    - from: params/affordance_head.yaml
+    - name: use_sim_time
+      value: true
+    - name: camera_mount.pitch
+      value: 0.1
+- node:
+    pkg: salon_costmap
+    exec: salon_costmap
+    name: salon_costmap
+    respawn: "true"
+    respawn_delay: 1.0
+    param:
+    - from: params/salon_costmap.yaml
+    - name: use_sim_time
+      value: true
+- node:
+    pkg: frontier_selector
+    exec: frontier_selector
+    name: frontier_selector
+    respawn: "true"
+    respawn_delay: 1.0
+    param:
+    - from: params/frontier_selector.yaml
+    - name: use_sim_time
+      value: true
+    - name: use_frontiers
+      value: $(var use_frontiers)
+- node:
+    pkg: mppi_controller
+    exec: mppi_controller
+    name: mppi_controller
+    respawn: "true"
+    respawn_delay: 1.0
+    param:
+    - from: params/mppi_controller.yaml
+    - name: use_sim_time
+      value: true

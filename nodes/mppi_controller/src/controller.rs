@@ -1,0 +1,421 @@
+//! The node's core: keeps the newest odometry, cost map and waypoint, and on every tick either commands a
+//! stop (an input missing, stale or silent, the waypoint reached, no safe trajectory, a non-finite solution)
+//! or runs MPPI and commands the first step of the chosen sequence.
+
+use farsight_msgs::{
+    CostMap,
+    ackermann_msgs::msg::{AckermannDrive, AckermannDriveStamped},
+    builtin_interfaces::msg::Time,
+    diagnostic_msgs::msg::{DiagnosticStatus, KeyValue},
+    geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion},
+    nav_msgs::msg::{Odometry, Path},
+    std_msgs::msg::Header,
+};
+
+use crate::critics::Scene;
+use crate::grid::Grid;
+use crate::inputs::{self, Goal, InputError, Odom, stamp_ns};
+use crate::model::VehicleState;
+use crate::mppi::Mppi;
+use crate::params::MppiParams;
+
+/// Below this speed the steering cannot be told from the yaw rate; the last command stands in for it [m/s].
+const STEERING_FROM_YAW_RATE_MIN_SPEED: f64 = 0.5;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    Odometry,
+    CostMap,
+    Waypoint,
+}
+
+impl std::fmt::Display for Input {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Input::Odometry => "odometry",
+            Input::CostMap => "costmap",
+            Input::Waypoint => "waypoint",
+        })
+    }
+}
+
+/// Why the controller commands a stop.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StopReason {
+    #[error("no {0} received yet")]
+    Missing(Input),
+    #[error("{input} is {age_s:.2} s old (deadline {limit_s:.2} s)")]
+    Stale {
+        input: Input,
+        age_s: f64,
+        limit_s: f64,
+    },
+    #[error("{input} last received {since_s:.2} s ago on the wall clock (limit {limit_s:.2} s)")]
+    Silent {
+        input: Input,
+        since_s: f64,
+        limit_s: f64,
+    },
+    #[error("waypoint reached ({distance_m:.2} m away)")]
+    WaypointReached { distance_m: f64 },
+    #[error("every trajectory tried crosses lethal ground (best cost {cost:.3e})")]
+    NoSafePath { cost: f32 },
+    #[error("the optimiser produced a non-finite command")]
+    NonFinite,
+}
+
+impl StopReason {
+    /// The input this stop is about, if any.
+    pub fn input(&self) -> Option<Input> {
+        match self {
+            StopReason::Missing(i) => Some(*i),
+            StopReason::Stale { input, .. } | StopReason::Silent { input, .. } => Some(*input),
+            _ => None,
+        }
+    }
+}
+
+/// What the last tick did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    Driving {
+        /// Critic cost of the chosen trajectory.
+        cost: f32,
+        /// The softmax mean crossed lethal ground and the best sample was driven instead.
+        fell_back_to_best: bool,
+    },
+    Stopped(StopReason),
+}
+
+/// One tick's messages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    pub command: AckermannDriveStamped,
+    /// The chosen trajectory, in odom; `None` when stopped.
+    pub path: Option<Path>,
+}
+
+/// A kept input: its value, its stamp (ROS time) and when it was received (wall clock).
+#[derive(Debug, Clone)]
+struct Kept<T> {
+    value: T,
+    stamp_ns: i64,
+    received_ns: i64,
+}
+
+pub struct Controller {
+    params: MppiParams,
+    mppi: Mppi,
+    odom: Option<Kept<Odom>>,
+    costmap: Option<Kept<Grid>>,
+    waypoint: Option<Kept<Goal>>,
+    /// The command sent last (speed, steering); a stop keeps its steering.
+    last_speed: f32,
+    last_steering: f32,
+    /// ROS time of the last solve, for shifting the warm start.
+    last_solve_ns: Option<i64>,
+    status: Status,
+}
+
+fn ns_to_s(ns: i64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+fn time(ns: i64) -> Time {
+    Time {
+        sec: ns.div_euclid(1_000_000_000) as i32,
+        nanosec: ns.rem_euclid(1_000_000_000) as u32,
+    }
+}
+
+impl Controller {
+    /// `params` must have passed `validate()`.
+    pub fn new(params: &MppiParams) -> Self {
+        Self {
+            mppi: Mppi::new(params),
+            params: params.clone(),
+            odom: None,
+            costmap: None,
+            waypoint: None,
+            last_speed: 0.0,
+            last_steering: 0.0,
+            last_solve_ns: None,
+            status: Status::Stopped(StopReason::Missing(Input::Odometry)),
+        }
+    }
+
+    pub fn status(&self) -> &Status {
+        &self.status
+    }
+
+    /// Odometry received at wall time `received_ns`; a rejected message leaves the kept one as it was.
+    pub fn on_odometry(&mut self, msg: &Odometry, received_ns: i64) -> Result<(), InputError> {
+        let value = inputs::odometry(msg, &self.params.odom_frame)?;
+        self.odom = Some(Kept {
+            value,
+            stamp_ns: stamp_ns(&msg.header.stamp),
+            received_ns,
+        });
+        Ok(())
+    }
+
+    pub fn on_costmap(&mut self, msg: &CostMap, received_ns: i64) -> Result<(), InputError> {
+        let value = inputs::costmap(msg, &self.params.odom_frame)?;
+        self.costmap = Some(Kept {
+            value,
+            stamp_ns: stamp_ns(&msg.header.stamp),
+            received_ns,
+        });
+        Ok(())
+    }
+
+    pub fn on_waypoint(&mut self, msg: &PoseStamped, received_ns: i64) -> Result<(), InputError> {
+        let value = inputs::waypoint(msg, &self.params.odom_frame)?;
+        self.waypoint = Some(Kept {
+            value,
+            stamp_ns: stamp_ns(&msg.header.stamp),
+            received_ns,
+        });
+        Ok(())
+    }
+
+    /// One control step at ROS time `now_ns` and wall time `wall_ns`: the command to send (stamped `now_ns`)
+    /// and the chosen trajectory.
+    pub fn tick(&mut self, now_ns: i64, wall_ns: i64) -> Output {
+        match self.drive(now_ns, wall_ns) {
+            Ok(out) => out,
+            Err(reason) => {
+                self.status = Status::Stopped(reason);
+                self.command(now_ns, 0.0, self.last_steering)
+            }
+        }
+    }
+
+    fn drive(&mut self, now_ns: i64, wall_ns: i64) -> Result<Output, StopReason> {
+        let p = &self.params;
+        let odom = *fresh(
+            &self.odom,
+            Input::Odometry,
+            p.odom_timeout_s,
+            p,
+            now_ns,
+            wall_ns,
+        )?;
+        let grid = fresh(
+            &self.costmap,
+            Input::CostMap,
+            p.costmap_timeout_s,
+            p,
+            now_ns,
+            wall_ns,
+        )?;
+        let goal = *fresh(
+            &self.waypoint,
+            Input::Waypoint,
+            p.waypoint_timeout_s,
+            p,
+            now_ns,
+            wall_ns,
+        )?;
+        let distance_m = (goal.x - odom.x).hypot(goal.y - odom.y);
+        if distance_m < p.goal_tolerance_m {
+            return Err(StopReason::WaypointReached { distance_m });
+        }
+        let start = VehicleState {
+            x: odom.x,
+            y: odom.y,
+            yaw: odom.yaw,
+            speed: odom.speed,
+            steering: self.steering_estimate(&odom),
+        };
+        match self.last_solve_ns {
+            Some(t) => self.mppi.shift(ns_to_s(now_ns - t)),
+            None => self.mppi.reset(),
+        }
+        let (goal_sin, goal_cos) = goal.yaw.sin_cos();
+        let scene = Scene {
+            grid: grid.view(odom.x, odom.y),
+            goal_x: (goal.x - odom.x) as f32,
+            goal_y: (goal.y - odom.y) as f32,
+            goal_cos: goal_cos as f32,
+            goal_sin: goal_sin as f32,
+            last_speed_cmd: self.last_speed,
+            last_steering_cmd: self.last_steering,
+            dt: p.dt_s as f32,
+        };
+        let solution = self.mppi.solve(&start, &scene);
+        self.last_solve_ns = Some(now_ns);
+        let path = self.path(now_ns, &start);
+        if !(solution.speed.is_finite() && solution.steering.is_finite()) || path.is_none() {
+            self.mppi.reset();
+            return Err(StopReason::NonFinite);
+        }
+        if solution.collides {
+            return Err(StopReason::NoSafePath {
+                cost: solution.best_sample_cost,
+            });
+        }
+        self.status = Status::Driving {
+            cost: solution.cost,
+            fell_back_to_best: solution.fell_back_to_best,
+        };
+        let mut out = self.command(now_ns, solution.speed, solution.steering);
+        out.path = path;
+        Ok(out)
+    }
+
+    /// The front wheel angle the yaw rate implies when moving; else the last command's.
+    fn steering_estimate(&self, odom: &Odom) -> f64 {
+        let max = self.params.vehicle.max_steering_rad;
+        if odom.speed.abs() >= STEERING_FROM_YAW_RATE_MIN_SPEED {
+            (odom.yaw_rate * self.params.vehicle.wheelbase_m / odom.speed)
+                .atan()
+                .clamp(-max, max)
+        } else {
+            f64::from(self.last_steering)
+        }
+    }
+
+    /// The chosen trajectory in odom, one pose per step stamped at its time; `None` if any value is not
+    /// finite.
+    fn path(&self, now_ns: i64, start: &VehicleState) -> Option<Path> {
+        let dt_ns = (self.params.dt_s * 1e9).round() as i64;
+        let frame = &self.params.odom_frame;
+        let mut poses = Vec::with_capacity(self.params.steps as usize);
+        for (t, (x, y, c, s)) in self.mppi.path().enumerate() {
+            let yaw = f64::from(s).atan2(f64::from(c));
+            let (x, y) = (start.x + f64::from(x), start.y + f64::from(y));
+            if !(x.is_finite() && y.is_finite() && yaw.is_finite()) {
+                return None;
+            }
+            poses.push(PoseStamped {
+                header: Header {
+                    stamp: time(now_ns + (t as i64 + 1) * dt_ns),
+                    frame_id: frame.clone(),
+                },
+                pose: Pose {
+                    position: Point { x, y, z: 0.0 },
+                    orientation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: (0.5 * yaw).sin(),
+                        w: (0.5 * yaw).cos(),
+                    },
+                },
+            });
+        }
+        Some(Path {
+            header: Header {
+                stamp: time(now_ns),
+                frame_id: frame.clone(),
+            },
+            poses,
+        })
+    }
+
+    fn command(&mut self, now_ns: i64, speed: f32, steering: f32) -> Output {
+        self.last_speed = speed;
+        self.last_steering = steering;
+        Output {
+            command: AckermannDriveStamped {
+                header: Header {
+                    stamp: time(now_ns),
+                    frame_id: self.params.base_frame.clone(),
+                },
+                drive: AckermannDrive {
+                    steering_angle: steering,
+                    // The rates the model plans with.
+                    steering_angle_velocity: self.params.vehicle.max_steering_rate_rad_s as f32,
+                    speed,
+                    acceleration: 0.0,
+                    jerk: 0.0,
+                },
+            },
+            path: None,
+        }
+    }
+
+    /// The controller's state for /diagnostics: OK while driving or at the waypoint, WARN when stopped for
+    /// an input (named by `topic`) or for want of a safe trajectory.
+    pub fn diagnostic(
+        &self,
+        node: &str,
+        now_ns: i64,
+        topic: impl Fn(Input) -> String,
+    ) -> DiagnosticStatus {
+        let kv = |key: &str, value: String| KeyValue {
+            key: key.into(),
+            value,
+        };
+        let mut values = Vec::new();
+        for (input, stamp) in [
+            (Input::Odometry, self.odom.as_ref().map(|k| k.stamp_ns)),
+            (Input::CostMap, self.costmap.as_ref().map(|k| k.stamp_ns)),
+            (Input::Waypoint, self.waypoint.as_ref().map(|k| k.stamp_ns)),
+        ] {
+            let age = stamp.map_or("never received".into(), |s| {
+                format!("{:.3}", ns_to_s(now_ns - s))
+            });
+            values.push(kv(&format!("{input}_age_s"), age));
+        }
+        let (level, message) = match &self.status {
+            Status::Driving {
+                cost,
+                fell_back_to_best,
+            } => {
+                values.push(kv("cost", format!("{cost:.4}")));
+                values.push(kv("fell_back_to_best", fell_back_to_best.to_string()));
+                (0, "driving".to_owned())
+            }
+            Status::Stopped(reason) => {
+                let level = if matches!(reason, StopReason::WaypointReached { .. }) {
+                    0
+                } else {
+                    1
+                };
+                let message = match reason.input() {
+                    Some(input) => format!("stopped: {reason} on {}", topic(input)),
+                    None => format!("stopped: {reason}"),
+                };
+                (level, message)
+            }
+        };
+        DiagnosticStatus {
+            level,
+            name: format!("{node}: control"),
+            message,
+            hardware_id: node.into(),
+            values,
+        }
+    }
+}
+
+/// The kept input when it is there, its stamp within `limit_s` of `now_ns` (either way: a stamp from the
+/// future is as suspect as an old one) and it was received within `receive_timeout_s` of `wall_ns`.
+fn fresh<'a, T>(
+    kept: &'a Option<Kept<T>>,
+    input: Input,
+    limit_s: f64,
+    p: &MppiParams,
+    now_ns: i64,
+    wall_ns: i64,
+) -> Result<&'a T, StopReason> {
+    let k = kept.as_ref().ok_or(StopReason::Missing(input))?;
+    let age_s = ns_to_s(now_ns - k.stamp_ns);
+    if age_s.abs() > limit_s {
+        return Err(StopReason::Stale {
+            input,
+            age_s,
+            limit_s,
+        });
+    }
+    let since_s = ns_to_s(wall_ns - k.received_ns);
+    if since_s > p.receive_timeout_s {
+        return Err(StopReason::Silent {
+            input,
+            since_s,
+            limit_s: p.receive_timeout_s,
+        });
+    }
+    Ok(&k.value)
+}

@@ -1,0 +1,188 @@
+//! mppi_controller's ROS shell: `/odom`, `/salon/costmap` and `/frontier/waypoint` in; `/viking/cmd` at
+//! `control_hz` (wall-clock timer, stamped with ROS time) and `/mppi/path` out; the controller's state on
+//! `/diagnostics` once a second.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use farsight_msgs::{
+    CostMap,
+    ackermann_msgs::msg::AckermannDriveStamped,
+    diagnostic_msgs::msg::DiagnosticArray,
+    geometry_msgs::msg::PoseStamped,
+    nav_msgs::msg::{Odometry, Path},
+};
+use farsight_node::{Shell, qos, system_now_ns};
+use futures::StreamExt;
+use mppi_controller::{Controller, Input, InputError, MppiParams, Status, StopReason};
+use ros2_client::Subscription;
+
+const ODOM: &str = "/odom";
+const COSTMAP: &str = "/salon/costmap";
+const WAYPOINT: &str = "/frontier/waypoint";
+const CMD: &str = "/viking/cmd";
+const PATH: &str = "/mppi/path";
+
+/// Forwards every message of `subscription` into the controller; a rejected message is one warning per
+/// kind of problem (not one per message of a stream that keeps it), never a panic.
+fn spawn_reader<T: farsight_msgs::RosMessage>(
+    subscription: Subscription<T>,
+    topic: String,
+    controller: Arc<Mutex<Controller>>,
+    diagnostics: Arc<Mutex<farsight_node::Diagnostics>>,
+    accept: fn(&mut Controller, &T, i64) -> Result<(), InputError>,
+) {
+    tokio::spawn(async move {
+        let stream = subscription.async_stream();
+        futures::pin_mut!(stream);
+        let mut last_problem = String::new();
+        while let Some(received) = stream.next().await {
+            let now = system_now_ns();
+            let outcome = match received {
+                Ok((msg, _)) => {
+                    diagnostics
+                        .lock()
+                        .expect("diagnostics")
+                        .on_input(&topic, now);
+                    accept(&mut controller.lock().expect("controller"), &msg, now)
+                        .map_err(|e| e.to_string())
+                }
+                Err(e) => Err(format!("undecodable message: {e:?}")),
+            };
+            match outcome {
+                Ok(()) => last_problem.clear(),
+                Err(problem) if problem != last_problem => {
+                    tracing::warn!("rejected a message on {topic}: {problem}");
+                    last_problem = problem;
+                }
+                Err(problem) => tracing::debug!("rejected a message on {topic}: {problem}"),
+            }
+        }
+    });
+}
+
+fn main() -> std::process::ExitCode {
+    farsight_node::run(
+        "mppi_controller",
+        |mut shell: Shell<MppiParams>| async move {
+            let params = shell.params.borrow().clone();
+            let controller = Arc::new(Mutex::new(Controller::new(&params)));
+            let odom = shell.subscription::<Odometry>(ODOM, qos::sensor_data())?;
+            // Best effort takes a reliable publisher's samples as well.
+            let costmap = shell.subscription::<CostMap>(COSTMAP, qos::sensor_data())?;
+            let waypoint = shell.subscription::<PoseStamped>(WAYPOINT, qos::commands())?;
+            let cmd = shell.publisher::<AckermannDriveStamped>(CMD, qos::commands())?;
+            let path = shell.publisher::<Path>(PATH, qos::default())?;
+            let status_out = shell.publisher::<DiagnosticArray>("/diagnostics", qos::default())?;
+            let [
+                odom_topic,
+                costmap_topic,
+                waypoint_topic,
+                cmd_topic,
+                path_topic,
+            ] = [ODOM, COSTMAP, WAYPOINT, CMD, PATH].map(|t| shell.resolve(t));
+            {
+                let mut d = shell.diagnostics.lock().expect("diagnostics");
+                let ns = |s: f64| (s * 1e9) as i64;
+                d.watch_input(&odom_topic, ns(params.odom_timeout_s));
+                d.watch_input(&costmap_topic, ns(params.costmap_timeout_s));
+                d.watch_input(&waypoint_topic, ns(params.waypoint_timeout_s));
+            }
+            let d = &shell.diagnostics;
+            let c = &controller;
+            spawn_reader(
+                odom,
+                odom_topic.clone(),
+                c.clone(),
+                d.clone(),
+                Controller::on_odometry,
+            );
+            spawn_reader(
+                costmap,
+                costmap_topic.clone(),
+                c.clone(),
+                d.clone(),
+                Controller::on_costmap,
+            );
+            spawn_reader(
+                waypoint,
+                waypoint_topic.clone(),
+                c.clone(),
+                d.clone(),
+                Controller::on_waypoint,
+            );
+
+            let node = shell.node.fully_qualified_name();
+            let topic_of = |input: Input| match input {
+                Input::Odometry => odom_topic.clone(),
+                Input::CostMap => costmap_topic.clone(),
+                Input::Waypoint => waypoint_topic.clone(),
+            };
+            tracing::info!(
+                "MPPI {} samples × {} steps on {} thread(s); commanding {cmd_topic} at {} Hz",
+                params.samples,
+                params.steps,
+                params.threads,
+                params.control_hz
+            );
+            let mut timer = tokio::time::interval(Duration::from_secs_f64(1.0 / params.control_hz));
+            // A late tick is not worth two commands in a row.
+            timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+            let mut last_state = None;
+            let mut next_status_ns = 0;
+            loop {
+                timer.tick().await;
+                let (now, wall) = (shell.now_ns(), system_now_ns());
+                let (out, status) = tokio::task::block_in_place(|| {
+                    let mut c = controller.lock().expect("controller");
+                    let out = c.tick(now, wall);
+                    let state = state_of(c.status());
+                    // Logged when the state changes, published once a second.
+                    if last_state != Some(state) {
+                        tracing::info!("{}", c.diagnostic(&node, now, topic_of).message);
+                        last_state = Some(state);
+                    }
+                    let status =
+                        (wall >= next_status_ns).then(|| c.diagnostic(&node, now, topic_of));
+                    (out, status)
+                });
+                if let Some(status) = status {
+                    next_status_ns = wall + 1_000_000_000;
+                    let array = DiagnosticArray {
+                        header: shell.header(""),
+                        status: vec![status],
+                    };
+                    if let Err(e) = status_out.async_publish(array).await {
+                        tracing::debug!("controller diagnostics not published: {e:?}");
+                    }
+                }
+                if let Err(e) = cmd.async_publish(out.command).await {
+                    tracing::warn!("{cmd_topic} not published: {e:?}");
+                }
+                shell
+                    .diagnostics
+                    .lock()
+                    .expect("diagnostics")
+                    .on_output(&cmd_topic, wall);
+                if let Some(p) = out.path {
+                    if let Err(e) = path.async_publish(p).await {
+                        tracing::debug!("{path_topic} not published: {e:?}");
+                    }
+                    shell
+                        .diagnostics
+                        .lock()
+                        .expect("diagnostics")
+                        .on_output(&path_topic, wall);
+                }
+            }
+        },
+    )
+}
+
+/// What a status is, without its numbers: driving, or stopped for which reason and input.
+fn state_of(status: &Status) -> (Option<std::mem::Discriminant<StopReason>>, Option<Input>) {
+    match status {
+        Status::Driving { .. } => (None, None),
+        Status::Stopped(reason) => (Some(std::mem::discriminant(reason)), reason.input()),
+    }
+}

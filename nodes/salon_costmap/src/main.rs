@@ -1,0 +1,192 @@
+//! salon_costmap's ROS shell: `/radio/features`, `/lidar/points`, `/imu/data` and `/odom` in;
+//! `/salon/costmap` (CostMap, odom) and `/salon/occupancy` (OccupancyGrid mirror) out at `publish_hz` on a
+//! wall-clock timer, stamped with the newest odometry. One task owns the core; inputs reach it through one
+//! channel, so messages are handled in arrival order and the core needs no lock.
+
+use std::time::Duration;
+
+use farsight_msgs::{
+    CostMap, FeatureMap,
+    diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValue},
+    nav_msgs::msg::{OccupancyGrid, Odometry},
+    sensor_msgs::msg::{Imu, PointCloud2},
+};
+use farsight_node::{Shell, qos, system_now_ns};
+use futures::StreamExt;
+use salon_costmap::{InputError, SalonCostmap, SalonParams, occupancy};
+use tokio::sync::mpsc;
+
+const FEATURES: &str = "/radio/features";
+const POINTS: &str = "/lidar/points";
+const IMU: &str = "/imu/data";
+const ODOM: &str = "/odom";
+const COSTMAP: &str = "/salon/costmap";
+const OCCUPANCY: &str = "/salon/occupancy";
+
+/// Boxed: the messages differ in size by hundreds of bytes, and a channel slot holds the largest.
+enum Input {
+    Features(Box<FeatureMap>),
+    Points(Box<PointCloud2>),
+    Imu(Box<Imu>),
+    Odom(Box<Odometry>),
+}
+
+/// Forwards one subscription into the core's channel, recording its arrivals for /diagnostics.
+fn forward<T: farsight_msgs::RosMessage>(
+    shell: &mut Shell<SalonParams>,
+    topic: &str,
+    max_age_ns: i64,
+    wrap: fn(Box<T>) -> Input,
+    tx: mpsc::Sender<Input>,
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let subscription = shell.subscription::<T>(topic, qos::sensor_data())?;
+    let resolved = shell.resolve(topic);
+    let diagnostics = shell.diagnostics.clone();
+    diagnostics
+        .lock()
+        .expect("diagnostics")
+        .watch_input(&resolved, max_age_ns);
+    tokio::spawn(async move {
+        let stream = subscription.async_stream();
+        futures::pin_mut!(stream);
+        while let Some(received) = stream.next().await {
+            match received {
+                Ok((msg, _)) => {
+                    diagnostics
+                        .lock()
+                        .expect("diagnostics")
+                        .on_input(&resolved, system_now_ns());
+                    if tx.send(wrap(Box::new(msg))).await.is_err() {
+                        break;
+                    }
+                }
+                Err(e) => tracing::warn!("undecodable message on {resolved}: {e:?}"),
+            }
+        }
+    });
+    Ok(())
+}
+
+/// One warning per kind of problem per topic, not one per message of a stream that keeps it.
+#[derive(Default)]
+struct Problems {
+    last: std::collections::HashMap<&'static str, String>,
+}
+
+impl Problems {
+    fn report(&mut self, topic: &'static str, result: Result<(), InputError>) {
+        match result {
+            Ok(()) => {
+                self.last.remove(topic);
+            }
+            Err(e) => {
+                let problem = e.to_string();
+                if self.last.get(topic) != Some(&problem) {
+                    tracing::warn!("skipped a message on {topic}: {problem}");
+                    self.last.insert(topic, problem);
+                } else {
+                    tracing::debug!("skipped a message on {topic}: {problem}");
+                }
+            }
+        }
+    }
+}
+
+fn status(node: &str, core: &SalonCostmap, now_ns: i64) -> DiagnosticStatus {
+    let kv = |key: &str, value: String| KeyValue {
+        key: key.into(),
+        value,
+    };
+    let buffer = core.buffer().len();
+    let last = core
+        .last_update_ns()
+        .map_or("never".to_owned(), |t| format!("{:.3}", t as f64 * 1e-9));
+    DiagnosticStatus {
+        level: 0,
+        name: format!("{node}: gp"),
+        message: format!("GP buffer {buffer}/{} samples", core.params().buffer_size),
+        hardware_id: node.into(),
+        values: vec![
+            kv("gp_buffer_size", buffer.to_string()),
+            kv("last_update_s", last),
+            kv("clusters_fitted", core.centres().is_some().to_string()),
+            kv(
+                "age_of_last_update_s",
+                core.last_update_ns()
+                    .map_or("-".into(), |t| format!("{:.3}", (now_ns - t) as f64 * 1e-9)),
+            ),
+        ],
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    farsight_node::run(
+        "salon_costmap",
+        |mut shell: Shell<SalonParams>| async move {
+            let params = shell.params.borrow().clone();
+            let mut core = SalonCostmap::new(params.clone());
+            let (tx, mut rx) = mpsc::channel::<Input>(256);
+            const S: i64 = 1_000_000_000;
+            forward(&mut shell, FEATURES, S, Input::Features, tx.clone())?;
+            forward(&mut shell, POINTS, S / 2, Input::Points, tx.clone())?;
+            forward(&mut shell, IMU, S / 5, Input::Imu, tx.clone())?;
+            forward(&mut shell, ODOM, S / 5, Input::Odom, tx)?;
+            let costmap = shell.publisher::<CostMap>(COSTMAP, qos::sensor_data())?;
+            let grid = shell.publisher::<OccupancyGrid>(OCCUPANCY, qos::sensor_data())?;
+            let diagnostics = shell.publisher::<DiagnosticArray>("/diagnostics", qos::default())?;
+            let [costmap_topic, grid_topic] = [COSTMAP, OCCUPANCY].map(|t| shell.resolve(t));
+            let node = shell.node.fully_qualified_name();
+            tracing::info!(
+                "publishing {costmap_topic} and {grid_topic} at {} Hz",
+                params.publish_hz
+            );
+
+            let mut publish =
+                tokio::time::interval(Duration::from_secs_f64(1.0 / params.publish_hz));
+            let mut report = tokio::time::interval(Duration::from_secs(1));
+            let mut problems = Problems::default();
+            loop {
+                tokio::select! {
+                    Some(input) = rx.recv() => {
+                        match input {
+                            Input::Features(m) => problems.report(FEATURES, core.on_features(&m)),
+                            Input::Points(m) => problems.report(POINTS, core.on_points(&m).map(drop)),
+                            Input::Imu(m) => problems.report(IMU, core.on_imu(&m).map(drop)),
+                            Input::Odom(m) => problems.report(ODOM, core.on_odometry(&m)),
+                        }
+                    }
+                    _ = publish.tick() => {
+                        if core.latest_odom_ns() == 0 {
+                            continue; // no pose yet: the map has no place in odom
+                        }
+                        let now = shell.now_ns();
+                        let map = tokio::task::block_in_place(|| {
+                            core.update(now);
+                            core.costmap()
+                        });
+                        let mirror = occupancy(&map);
+                        if let Err(e) = costmap.async_publish(map).await {
+                            tracing::warn!("{costmap_topic} not published: {e:?}");
+                        }
+                        if let Err(e) = grid.async_publish(mirror).await {
+                            tracing::warn!("{grid_topic} not published: {e:?}");
+                        }
+                        let wall = system_now_ns();
+                        let mut d = shell.diagnostics.lock().expect("diagnostics");
+                        d.on_output(&costmap_topic, wall);
+                        d.on_output(&grid_topic, wall);
+                    }
+                    _ = report.tick() => {
+                        let array = DiagnosticArray {
+                            header: Default::default(),
+                            status: vec![status(&node, &core, shell.now_ns())],
+                        };
+                        if let Err(e) = diagnostics.async_publish(array).await {
+                            tracing::debug!("GP diagnostics not published: {e:?}");
+                        }
+                    }
+                }
+            }
+        },
+    )
+}

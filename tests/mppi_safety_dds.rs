@@ -1,0 +1,171 @@
+//! mppi_controller over real DDS: with fresh odometry, cost map and waypoint it drives towards the waypoint
+//! at ≥ 20 Hz; when the cost map stops it commands a stop within its deadline and names the stale input in
+//! /diagnostics; with every input gone it keeps commanding a stop.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use farsight_graph_tests::{StopOnDrop, bin};
+use farsight_msgs::{
+    CostMap,
+    ackermann_msgs::msg::AckermannDriveStamped,
+    builtin_interfaces::msg::Time,
+    diagnostic_msgs::msg::DiagnosticArray,
+    geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion},
+    nav_msgs::msg::{MapMetaData, Odometry},
+    std_msgs::msg::Header,
+};
+use farsight_node::{NoParams, RosArgs, Shell, qos, system_now_ns};
+use tokio::time::Instant;
+
+fn header(frame: &str) -> Header {
+    let ns = system_now_ns();
+    Header {
+        stamp: Time {
+            sec: (ns / 1_000_000_000) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        },
+        frame_id: frame.into(),
+    }
+}
+
+fn pose(x: f64, y: f64) -> Pose {
+    Pose {
+        position: Point { x, y, z: 0.0 },
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        },
+    }
+}
+
+/// The vehicle at the origin facing +x.
+fn odometry() -> Odometry {
+    let mut odom = Odometry {
+        header: header("odom"),
+        child_frame_id: "base_link".into(),
+        ..Default::default()
+    };
+    odom.pose.pose = pose(0.0, 0.0);
+    odom
+}
+
+/// Free ground, 100 × 100 m at 0.5 m, centred on the vehicle.
+fn costmap() -> CostMap {
+    CostMap {
+        header: header("odom"),
+        info: MapMetaData {
+            resolution: 0.5,
+            width: 200,
+            height: 200,
+            origin: pose(-50.0, -50.0),
+            ..Default::default()
+        },
+        cost: vec![0.1; 200 * 200],
+    }
+}
+
+fn waypoint() -> PoseStamped {
+    PoseStamped {
+        header: header("odom"),
+        pose: pose(20.0, 5.0),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
+    farsight_testkit::isolated_dds_domain();
+    let mut shell =
+        Shell::<NoParams>::start("inputs", RosArgs::parse(["inputs".to_owned()]).unwrap()).unwrap();
+    let odom = shell
+        .publisher::<Odometry>("/odom", qos::sensor_data())
+        .unwrap();
+    let costmaps = shell
+        .publisher::<CostMap>("/salon/costmap", qos::sensor_data())
+        .unwrap();
+    let waypoints = shell
+        .publisher::<PoseStamped>("/frontier/waypoint", qos::commands())
+        .unwrap();
+    let commands = shell
+        .subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())
+        .unwrap();
+    let diagnostics = shell
+        .subscription::<DiagnosticArray>("/diagnostics", qos::default())
+        .unwrap();
+    let _controller = StopOnDrop(
+        Command::new(bin("mppi_controller"))
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+
+    // Phase 1, 6 s: every input fresh at 20 Hz. Phase 2, 3 s: no more cost maps. Phase 3, 3 s: nothing.
+    let start = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_millis(50));
+    let mut received: Vec<(f64, AckermannDriveStamped)> = Vec::new();
+    let mut stale_costmap_named = false;
+    while start.elapsed() < Duration::from_secs(12) {
+        tick.tick().await;
+        let t = start.elapsed().as_secs_f64();
+        if t < 9.0 {
+            odom.async_publish(odometry()).await.unwrap();
+            waypoints.async_publish(waypoint()).await.unwrap();
+        }
+        if t < 6.0 {
+            costmaps.async_publish(costmap()).await.unwrap();
+        }
+        while let Ok(Some((cmd, _))) = commands.take() {
+            received.push((t, cmd));
+        }
+        while let Ok(Some((array, _))) = diagnostics.take() {
+            stale_costmap_named |= t > 6.0
+                && array.status.iter().any(|s| {
+                    s.hardware_id.contains("mppi_controller")
+                        && s.level > 0
+                        && s.message.contains("/salon/costmap")
+                });
+        }
+    }
+    let speeds = |from: f64, to: f64| -> Vec<f32> {
+        received
+            .iter()
+            .filter(|(t, _)| (from..to).contains(t))
+            .map(|(_, c)| c.drive.speed)
+            .collect()
+    };
+    assert!(
+        received.iter().all(|(_, c)| c.drive.speed.is_finite()
+            && c.drive.steering_angle.is_finite()
+            && c.header.frame_id == "base_link"),
+        "commands are finite"
+    );
+    // Once the controller has started (a second or two), it commands ≥ 20 Hz and drives.
+    let driving = speeds(3.0, 6.0);
+    assert!(
+        driving.len() >= 57,
+        "{} commands in 3 s of fresh inputs",
+        driving.len()
+    );
+    assert!(
+        driving.iter().all(|&s| s > 0.5),
+        "drives towards the waypoint: {driving:?}"
+    );
+    // The steering turns left, towards the waypoint at (20, 5).
+    let last_fresh = received.iter().rfind(|(t, _)| *t < 6.0).unwrap();
+    assert!(last_fresh.1.drive.steering_angle > 0.0);
+    // The cost map's deadline is 0.5 s: from 6.6 s on every command is a stop.
+    let stale = speeds(6.6, 9.0);
+    assert!(
+        stale.len() >= 40 && stale.iter().all(|&s| s == 0.0),
+        "{stale:?}"
+    );
+    assert!(stale_costmap_named, "/diagnostics names the stale cost map");
+    // With no input at all it still commands, and it commands a stop.
+    let silent = speeds(9.6, 12.0);
+    assert!(
+        silent.len() >= 40 && silent.iter().all(|&s| s == 0.0),
+        "{silent:?}"
+    );
+}
