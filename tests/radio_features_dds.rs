@@ -25,6 +25,31 @@ async fn send(
     images.async_publish(frame.0.clone()).await.unwrap();
 }
 
+/// `frame` at a quarter of its width and height, with its intrinsics scaled to match.
+fn quarter_size(frame: &(Image, CameraInfo)) -> (Image, CameraInfo) {
+    let (image, info) = frame;
+    let rgb = image::RgbImage::from_raw(image.width, image.height, image.data.clone())
+        .expect("an rgb8 frame");
+    let (width, height) = (image.width / 4, image.height / 4);
+    let small = image::imageops::resize(&rgb, width, height, image::imageops::FilterType::Triangle);
+    let mut info = info.clone();
+    (info.width, info.height) = (width, height);
+    for i in [0, 2, 4, 5] {
+        info.k[i] *= 0.25;
+    }
+    for i in [0, 2, 5, 6] {
+        info.p[i] *= 0.25;
+    }
+    let image = Image {
+        width,
+        height,
+        step: width * 3,
+        data: small.into_raw(),
+        ..image.clone()
+    };
+    (image, info)
+}
+
 /// The next FeatureMap within `wait`, if any.
 async fn next_map(sub: &Subscription<FeatureMap>, wait: Duration) -> Option<FeatureMap> {
     match tokio::time::timeout(wait, sub.async_take()).await {
@@ -138,9 +163,11 @@ async fn orfd_frames_give_one_feature_map_each() {
         );
     }
 
-    // A burst far faster than the model: the newest frame is answered, stale ones are dropped.
-    for frame in &frames {
-        send(&images, &infos, frame).await;
+    // A burst far faster than the model: the newest frame is answered, stale ones are dropped. The burst's
+    // frames are quarter-size copies, so that sending one (a debug-built DDS fragments every byte) takes far
+    // less than inferring one (the model input is 448×252 whatever the frame's size).
+    for frame in frames.iter().map(quarter_size) {
+        send(&images, &infos, &frame).await;
     }
     let newest = frames.last().unwrap().0.header.stamp.clone();
     let mut answered = Vec::new();
