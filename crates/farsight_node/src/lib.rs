@@ -8,6 +8,7 @@
 
 pub mod diagnostics;
 pub mod params;
+pub mod problems;
 pub mod qos;
 
 use std::future::Future;
@@ -24,6 +25,7 @@ use tokio::sync::watch;
 
 pub use diagnostics::Diagnostics;
 pub use params::{Invalid, NoParams, NodeParams, ParamError, ensure};
+pub use problems::Problems;
 
 /// Why a node could not start or had to stop.
 #[derive(Debug, thiserror::Error)]

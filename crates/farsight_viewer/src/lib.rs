@@ -8,7 +8,6 @@ pub mod bag;
 pub mod colour;
 pub mod convert;
 pub mod input;
-pub mod problems;
 pub mod sink;
 
 pub use convert::{Converter, ViewerConfig};

@@ -9,7 +9,7 @@ use rerun::{
 
 use crate::convert::{Converter, Logged, Pose, ViewerConfig, Visual};
 use crate::input::Input;
-use crate::problems::Problems;
+use farsight_node::Problems;
 
 /// The timeline every message is logged on, at its header stamp.
 pub const TIMELINE: &str = "ros_time";
@@ -46,18 +46,9 @@ impl Viewer {
     /// stamp); `input` is `Err` for a message that did not decode. True when it was shown.
     pub fn show(&mut self, topic: &str, input: Result<Input, String>, received_ns: i64) -> bool {
         let update = input.and_then(|input| self.converter.convert(&input, received_ns));
-        let update = match update {
-            Ok(update) => update,
-            Err(problem) => {
-                if self.problems.report(topic, &problem) {
-                    tracing::warn!("skipped a message on {topic}: {problem}");
-                } else {
-                    tracing::debug!("skipped a message on {topic}: {problem}");
-                }
-                return false;
-            }
+        let Some(update) = self.problems.outcome(topic, update) else {
+            return false;
         };
-        self.problems.clear(topic);
         self.rec.set_time(
             TIMELINE,
             TimeCell::from_timestamp_nanos_since_epoch(update.stamp_ns),

@@ -4,7 +4,6 @@
 
 mod replay;
 
-use std::collections::HashMap;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -14,7 +13,7 @@ use farsight_msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus};
 use farsight_msgs::geometry_msgs::msg::PoseStamped;
 use farsight_msgs::nav_msgs::msg::Odometry;
 use farsight_msgs::sensor_msgs::msg::NavSatFix;
-use farsight_node::{RosArgs, Shell, qos, system_now_ns};
+use farsight_node::{Problems, RosArgs, Shell, qos, system_now_ns};
 use frontier_selector::{FrontierSelector, SelectorParams};
 use futures::StreamExt;
 
@@ -27,40 +26,6 @@ const VALUES: &str = "/frontier/values";
 const WAYPOINT: &str = "/frontier/waypoint";
 /// Odometry comes at 50 Hz; a quarter second without it is a stalled source.
 const ODOM_MAX_AGE_NS: i64 = 250_000_000;
-
-/// Bad input is reported once per topic and kind of problem, not once per message of a stream that keeps
-/// it; the same problem again is logged at debug level.
-#[derive(Default)]
-struct Problems(HashMap<String, String>);
-
-impl Problems {
-    fn report(&mut self, topic: &str, problem: String) {
-        if self.0.get(topic) == Some(&problem) {
-            tracing::debug!("skipped a message on {topic}: {problem}");
-        } else {
-            tracing::warn!("skipped a message on {topic}: {problem}");
-            self.0.insert(topic.to_owned(), problem);
-        }
-    }
-
-    fn clear(&mut self, topic: &str) {
-        self.0.remove(topic);
-    }
-
-    /// Records the outcome of handing one message to the core.
-    fn outcome<T, E: std::fmt::Display>(&mut self, topic: &str, result: Result<T, E>) -> Option<T> {
-        match result {
-            Ok(value) => {
-                self.clear(topic);
-                Some(value)
-            }
-            Err(e) => {
-                self.report(topic, e.to_string());
-                None
-            }
-        }
-    }
-}
 
 fn main() -> ExitCode {
     if let Ok(args) = RosArgs::parse(std::env::args())

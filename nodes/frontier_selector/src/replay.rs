@@ -22,7 +22,8 @@ use farsight_msgs::sensor_msgs::msg::NavSatFix;
 use farsight_node::RosArgs;
 use frontier_selector::{FrontierSelector, SelectorParams};
 
-use crate::{GOAL_FIX, GOAL_POSE, NAME, ODOM, Problems, SCORES, VALUES, WAYPOINT};
+use crate::{GOAL_FIX, GOAL_POSE, NAME, ODOM, SCORES, VALUES, WAYPOINT};
+use farsight_node::Problems;
 
 #[derive(Debug, Parser)]
 #[command(

@@ -11,9 +11,9 @@ use farsight_msgs::{
     nav_msgs::msg::{OccupancyGrid, Odometry},
     sensor_msgs::msg::{Imu, PointCloud2},
 };
-use farsight_node::{Shell, qos, system_now_ns};
+use farsight_node::{Problems, Shell, qos, system_now_ns};
 use futures::StreamExt;
-use salon_costmap::{InputError, SalonCostmap, SalonParams, occupancy};
+use salon_costmap::{SalonCostmap, SalonParams, occupancy};
 use tokio::sync::mpsc;
 
 const FEATURES: &str = "/radio/features";
@@ -65,31 +65,6 @@ fn forward<T: farsight_msgs::RosMessage>(
         }
     });
     Ok(())
-}
-
-/// One warning per kind of problem per topic, not one per message of a stream that keeps it.
-#[derive(Default)]
-struct Problems {
-    last: std::collections::HashMap<&'static str, String>,
-}
-
-impl Problems {
-    fn report(&mut self, topic: &'static str, result: Result<(), InputError>) {
-        match result {
-            Ok(()) => {
-                self.last.remove(topic);
-            }
-            Err(e) => {
-                let problem = e.to_string();
-                if self.last.get(topic) != Some(&problem) {
-                    tracing::warn!("skipped a message on {topic}: {problem}");
-                    self.last.insert(topic, problem);
-                } else {
-                    tracing::debug!("skipped a message on {topic}: {problem}");
-                }
-            }
-        }
-    }
 }
 
 fn status(node: &str, core: &SalonCostmap, now_ns: i64) -> DiagnosticStatus {
@@ -149,10 +124,18 @@ fn main() -> std::process::ExitCode {
                 tokio::select! {
                     Some(input) = rx.recv() => {
                         match input {
-                            Input::Features(m) => problems.report(FEATURES, core.on_features(&m)),
-                            Input::Points(m) => problems.report(POINTS, core.on_points(&m).map(drop)),
-                            Input::Imu(m) => problems.report(IMU, core.on_imu(&m).map(drop)),
-                            Input::Odom(m) => problems.report(ODOM, core.on_odometry(&m)),
+                            Input::Features(m) => {
+                                problems.outcome(FEATURES, core.on_features(&m));
+                            }
+                            Input::Points(m) => {
+                                problems.outcome(POINTS, core.on_points(&m).map(drop));
+                            }
+                            Input::Imu(m) => {
+                                problems.outcome(IMU, core.on_imu(&m).map(drop));
+                            }
+                            Input::Odom(m) => {
+                                problems.outcome(ODOM, core.on_odometry(&m));
+                            }
                         }
                     }
                     _ = publish.tick() => {
