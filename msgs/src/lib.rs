@@ -19,6 +19,12 @@ pub use ros2_interfaces_jazzy_serde::{
     sensor_msgs, std_msgs,
 };
 
+/// Yaw [rad] of a rotation about z (counter-clockwise from x, REP 103), for the planar poses of odometry,
+/// maps and goals; exact for a quaternion of any non-zero scale.
+pub fn yaw_of(q: &geometry_msgs::msg::Quaternion) -> f64 {
+    (2.0 * (q.w * q.z + q.x * q.y)).atan2(q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
+}
+
 /// A message type that farsight puts on the wire or in a bag: its ROS name and its `.msg` definition.
 pub trait RosMessage:
     ros2_client::Message + Clone + std::fmt::Debug + Send + Sync + 'static

@@ -208,6 +208,15 @@ impl HeadingTable {
         &self.bins_of_pixels
     }
 
+    /// Which bins some pixel falls into: the headings the camera sees (the label pipeline's field of view).
+    pub fn covered_bins(&self) -> Vec<bool> {
+        let mut covered = vec![false; self.bins.count];
+        for &bin in &self.bins_of_pixels {
+            covered[bin as usize] = true;
+        }
+        covered
+    }
+
     /// Eq. 8 over a heatmap of probabilities p (row-major, width·height values): A_k = Σ e^p·p / Σ e^p over
     /// the pixels of bin k, NaN for a bin no pixel falls into.
     pub fn fold(&self, probabilities: &[f32]) -> Vec<f32> {

@@ -462,27 +462,34 @@ pub fn write_esri_ascii(path: &Path, grid: &Grid<f32>) -> Result<(), ProductErro
     std::fs::write(path, s).map_err(|e| ProductError::io(path, e))
 }
 
-/// Colour PNG of a cost grid for people: green (cheap) through yellow to red, lethal in near black.
+/// Colour PNG of a cost grid for people (see [`cost_colour`]).
 pub fn cost_image(cost: &Grid<f32>) -> RgbImage {
     RgbImage::from_fn(cost.width as u32, cost.height as u32, |px, py| {
-        let c = cost.data[(cost.height - 1 - py as usize) * cost.width + px as usize];
-        let rgb = if c >= 1.0 {
-            [30.0, 20.0, 30.0]
-        } else {
-            let t = f64::from(c).clamp(0.0, 1.0);
-            let (a, b, f) = if t < 0.4 {
-                ([40.0, 170.0, 60.0], [235.0, 220.0, 60.0], t / 0.4)
-            } else {
-                ([235.0, 220.0, 60.0], [200.0, 40.0, 30.0], (t - 0.4) / 0.6)
-            };
-            [
-                a[0] + f * (b[0] - a[0]),
-                a[1] + f * (b[1] - a[1]),
-                a[2] + f * (b[2] - a[2]),
-            ]
-        };
-        image::Rgb(rgb.map(|v: f64| v as u8))
+        cost_colour(cost.data[(cost.height - 1 - py as usize) * cost.width + px as usize])
     })
+}
+
+/// The colour of a cost for people: green (cheap) through yellow to red, lethal in near black, unknown (NaN)
+/// in grey.
+pub fn cost_colour(c: f32) -> image::Rgb<u8> {
+    let rgb = if c.is_nan() {
+        [128.0, 128.0, 128.0]
+    } else if c >= 1.0 {
+        [30.0, 20.0, 30.0]
+    } else {
+        let t = f64::from(c).clamp(0.0, 1.0);
+        let (a, b, f) = if t < 0.4 {
+            ([40.0, 170.0, 60.0], [235.0, 220.0, 60.0], t / 0.4)
+        } else {
+            ([235.0, 220.0, 60.0], [200.0, 40.0, 30.0], (t - 0.4) / 0.6)
+        };
+        [
+            a[0] + f * (b[0] - a[0]),
+            a[1] + f * (b[1] - a[1]),
+            a[2] + f * (b[2] - a[2]),
+        ]
+    };
+    image::Rgb(rgb.map(|v: f64| v as u8))
 }
 
 /// Writes a PNG, naming the file in the error.

@@ -11,10 +11,7 @@ pub fn wrap(a: f64) -> f64 {
     if w > PI { w - TAU } else { w }
 }
 
-/// Yaw [rad] of a rotation about z; exact for any non-zero scale of the quaternion.
-pub fn yaw_of(q: &Quaternion) -> f64 {
-    (2.0 * (q.w * q.z + q.x * q.y)).atan2(q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
-}
+pub use farsight_msgs::yaw_of;
 
 /// The unit quaternion of a rotation by `yaw` about z.
 pub fn quaternion_from_yaw(yaw: f64) -> Quaternion {

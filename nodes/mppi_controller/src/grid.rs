@@ -1,7 +1,7 @@
 //! The local cost map as the critics read it: a validated copy of the CostMap message and cheap lookups by
 //! position.
 
-use farsight_msgs::CostMap;
+use farsight_msgs::{CostMap, yaw_of};
 
 /// A cost grid in odom: cell (row, col) covers [col, col+1)·resolution along the origin's x axis and
 /// [row, row+1)·resolution along its y axis, as in nav_msgs/OccupancyGrid.
@@ -26,7 +26,7 @@ impl Grid {
         Self {
             origin_x: o.position.x,
             origin_y: o.position.y,
-            origin_yaw: yaw_of(q.x, q.y, q.z, q.w),
+            origin_yaw: yaw_of(q),
             resolution: f64::from(map.info.resolution),
             width: map.info.width as usize,
             height: map.info.height as usize,
@@ -48,11 +48,6 @@ impl Grid {
             cost: &self.cost,
         }
     }
-}
-
-/// Yaw of a quaternion (its rotation about z, for the planar poses of maps and goals).
-pub(crate) fn yaw_of(x: f64, y: f64, z: f64, w: f64) -> f64 {
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
 /// A grid seen from a rollout's start point.

@@ -9,7 +9,8 @@ use farsight_msgs::{
     std_msgs::msg::Header,
 };
 
-use crate::grid::{Grid, yaw_of};
+use crate::grid::Grid;
+use farsight_msgs::yaw_of;
 
 /// Why an input message was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -128,7 +129,7 @@ fn planar_pose(
             field: names[7],
         });
     }
-    Ok((p.x, p.y, yaw_of(q.x, q.y, q.z, q.w)))
+    Ok((p.x, p.y, yaw_of(q)))
 }
 
 pub fn odometry(msg: &Odometry, odom_frame: &str) -> Result<Odom, InputError> {
