@@ -91,6 +91,20 @@ impl<'a> Frame<'a> {
         })
     }
 
+    /// The frame as an RGB image (BGR swapped, grey repeated), for files people look at.
+    pub fn to_rgb_image(&self) -> image::RgbImage {
+        let n = self.pixels.channels();
+        image::RgbImage::from_fn(self.width, self.height, |x, y| {
+            let i = (y as usize * self.width as usize + x as usize) * n;
+            let p = &self.data[i..i + n];
+            image::Rgb(match self.pixels {
+                Pixels::Rgb => [p[0], p[1], p[2]],
+                Pixels::Bgr => [p[2], p[1], p[0]],
+                Pixels::Mono => [p[0]; 3],
+            })
+        })
+    }
+
     /// Decodes a jpeg or png (the `format` field as image_transport writes it, e.g. `rgb8; jpeg compressed
     /// bgr8`, or just `jpeg`); grey images stay one channel, everything else becomes RGB.
     pub fn from_compressed(image: &CompressedImage) -> Result<Frame<'static>, FrameError> {

@@ -1,0 +1,180 @@
+//! The labels of one pose: a crop of the prior around the vehicle at the label resolution, Fast Marching from
+//! the vehicle, paths traced back from goals on a circle of radius R, and each path's frontier.
+
+use farsight_fmm::{FmmError, Grid, Point, travel_time_from_point};
+
+use crate::frontier::{
+    Frontier, FrontierRule, GridPose, HeadingLabels, TraversabilityGrid, heading_labels,
+};
+
+/// How labels are made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelParams {
+    /// Radius of the goal circle [m] (R ≫ H, the controller's horizon).
+    pub radius_m: f64,
+    /// Cell size of the planning crop [m].
+    pub cell_m: f64,
+    /// Goals on the circle.
+    pub goals: usize,
+    pub rule: FrontierRule,
+}
+
+/// A traversability map in satellite pixels (row 0 north), `pixel_m` metres per pixel; 0 lethal, NaN unknown.
+#[derive(Debug, Clone, Copy)]
+pub struct PriorView<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub pixel_m: f64,
+    pub traversability: &'a [f32],
+}
+
+impl PriorView<'_> {
+    /// The square crop of side 2R (+ a margin) centred on `centre` (satellite pixels), resampled to `cell_m`:
+    /// a cell is lethal if any pixel under it is lethal or unknown, else the mean of its pixels (so a thin
+    /// wall survives coarser cells). Returns the crop and the pixel position of its north-west corner.
+    pub fn crop(
+        &self,
+        centre: [f64; 2],
+        radius_m: f64,
+        cell_m: f64,
+    ) -> (TraversabilityGrid, [f64; 2]) {
+        let n = (2.0 * radius_m / cell_m).ceil() as usize + 3;
+        let cell_px = cell_m / self.pixel_m;
+        let corner = [
+            centre[0] - n as f64 * cell_px / 2.0,
+            centre[1] - n as f64 * cell_px / 2.0,
+        ];
+        // Sample each cell on a sub-grid no coarser than the pixels.
+        let sub = cell_px.ceil().max(1.0) as usize;
+        let mut data = vec![0.0f32; n * n];
+        for (i, out) in data.iter_mut().enumerate() {
+            let (c, r) = ((i % n) as f64, (i / n) as f64);
+            let (mut sum, mut count) = (0.0f32, 0);
+            'cell: for sr in 0..sub {
+                for sc in 0..sub {
+                    let px = corner[0] + (c + (sc as f64 + 0.5) / sub as f64) * cell_px;
+                    let py = corner[1] + (r + (sr as f64 + 0.5) / sub as f64) * cell_px;
+                    let t = self.at(px, py);
+                    if t.is_nan() || t <= 0.0 {
+                        sum = 0.0;
+                        count = 1;
+                        break 'cell;
+                    }
+                    sum += t;
+                    count += 1;
+                }
+            }
+            *out = sum / count as f32;
+        }
+        (
+            TraversabilityGrid {
+                width: n,
+                height: n,
+                cell_m,
+                data,
+            },
+            corner,
+        )
+    }
+
+    fn at(&self, px: f64, py: f64) -> f32 {
+        let (c, r) = (px.floor(), py.floor());
+        if c < 0.0 || r < 0.0 || c as usize >= self.width || r as usize >= self.height {
+            return f32::NAN;
+        }
+        self.traversability[r as usize * self.width + c as usize]
+    }
+}
+
+/// The labels of one pose and the paths they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseLabels {
+    pub labels: HeadingLabels,
+    /// Every traced path, vehicle first, in crop cell coordinates.
+    pub paths: Vec<Vec<[f64; 2]>>,
+    pub crop: TraversabilityGrid,
+    /// Satellite pixel of the crop's north-west corner, and satellite pixels per crop cell.
+    pub crop_corner: [f64; 2],
+    pub cell_px: f64,
+    pub pose: GridPose,
+}
+
+impl PoseLabels {
+    /// A crop cell coordinate in satellite pixels.
+    pub fn to_pixel(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.crop_corner[0] + p[0] * self.cell_px,
+            self.crop_corner[1] + p[1] * self.cell_px,
+        ]
+    }
+}
+
+/// Labels one pose. `position` is in satellite pixels, `yaw` counter-clockwise from east [rad], `future` the
+/// logged trajectory after this pose in satellite pixels (empty if none).
+pub fn label_pose(
+    prior: &PriorView,
+    position: [f64; 2],
+    yaw: f64,
+    future: &[[f64; 2]],
+    params: &LabelParams,
+) -> Result<PoseLabels, FmmError> {
+    let (crop, corner) = prior.crop(position, params.radius_m, params.cell_m);
+    let cell_px = params.cell_m / prior.pixel_m;
+    let to_cell = |p: [f64; 2]| [(p[0] - corner[0]) / cell_px, (p[1] - corner[1]) / cell_px];
+    let pose = GridPose {
+        position: to_cell(position),
+        yaw,
+    };
+    let grid = Grid::new(crop.width, crop.height, crop.cell_m)?;
+    let mut speed: Vec<f64> = crop.data.iter().map(|&t| f64::from(t.max(0.0))).collect();
+    // The vehicle stands where it stands, whatever the prior says of that cell.
+    let here = pose.position[1].floor() as usize * crop.width + pose.position[0].floor() as usize;
+    speed[here] = speed[here].max(0.05);
+    // farsight_fmm's nodes are cell centres at (col·dx, row·dx); crop cells span [c, c+1).
+    let to_fmm = |p: [f64; 2]| Point {
+        x: (p[0] - 0.5) * crop.cell_m,
+        y: (p[1] - 0.5) * crop.cell_m,
+    };
+    let from_fmm = |p: &Point| [p.x / crop.cell_m + 0.5, p.y / crop.cell_m + 0.5];
+    let source = to_fmm(pose.position);
+    let times = travel_time_from_point(&grid, &speed, source)?;
+    let mut paths = Vec::new();
+    let mut frontiers = Vec::new();
+    for goal in times.circle_goals(source, params.radius_m, params.goals) {
+        // Goals the vehicle cannot reach have no path, which is itself a label (no frontier that way).
+        let Ok(path) = times.trace(goal.point) else {
+            continue;
+        };
+        let path: Vec<[f64; 2]> = path.iter().map(from_fmm).collect();
+        frontiers.extend(params.rule.frontier(&crop, &pose, &path));
+        paths.push(path);
+    }
+    let demonstrated = demonstration(&crop, &pose, future.iter().map(|&p| to_cell(p)), params);
+    Ok(PoseLabels {
+        labels: heading_labels(&params.rule, frontiers, demonstrated),
+        paths,
+        crop,
+        crop_corner: corner,
+        cell_px,
+        pose,
+    })
+}
+
+/// The frontier of the logged future trajectory, cut where it leaves the goal circle.
+fn demonstration(
+    crop: &TraversabilityGrid,
+    pose: &GridPose,
+    future: impl Iterator<Item = [f64; 2]>,
+    params: &LabelParams,
+) -> Option<Frontier> {
+    let radius = params.radius_m / crop.cell_m;
+    let path: Vec<[f64; 2]> = std::iter::once(pose.position)
+        .chain(
+            future
+                .take_while(|p| (p[0] - pose.position[0]).hypot(p[1] - pose.position[1]) <= radius),
+        )
+        .collect();
+    (path.len() > 1)
+        .then(|| params.rule.frontier(crop, pose, &path))
+        .flatten()
+}
