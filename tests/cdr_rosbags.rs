@@ -2,8 +2,6 @@
 //! `.msg` text (the schema a bag would carry), to the same values, and re-encodes to identical bytes.
 
 use farsight_graph_tests::{all_samples, json_difference};
-use std::io::Write;
-use std::process::Stdio;
 
 #[test]
 fn rosbags_decodes_and_reencodes_identically() {
@@ -13,25 +11,9 @@ fn rosbags_decodes_and_reencodes_identically() {
             "type": s.type_name, "schema": s.schema, "cdr": hex(&s.cdr),
         })).collect::<Vec<_>>()
     });
-    let mut child = farsight_testkit::peer("cdr_check.py")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python peer starts");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(request.to_string().as_bytes())
-        .unwrap();
-    let output = child.wait_with_output().unwrap();
-    assert!(
-        output.status.success(),
-        "cdr_check.py failed:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let results: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).unwrap();
+    let output =
+        farsight_testkit::peer_exchange("cdr_check.py", &[], request.to_string().as_bytes());
+    let results: Vec<serde_json::Value> = serde_json::from_slice(&output).unwrap();
     assert_eq!(results.len(), samples.len());
     let mut problems = Vec::new();
     for (sample, result) in samples.iter().zip(&results) {

@@ -1,7 +1,11 @@
 //! `farsight`: one binary for the project's tools. Each subcommand is a module that parses its own arguments
 //! and makes a thin call into the library that does the work, so the tools stay testable without this binary.
 
+mod fit;
+mod label;
 mod launch;
+mod prior;
+mod progress;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -23,6 +27,8 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Launch(launch::LaunchCommand),
+    Prior(prior::PriorCommand),
+    Label(label::LabelCommand),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +44,8 @@ fn main() -> ExitCode {
         .init();
     let result = match cli.command {
         Command::Launch(command) => command.run(),
+        Command::Prior(command) => command.run(),
+        Command::Label(command) => command.run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

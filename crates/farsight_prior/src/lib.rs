@@ -6,6 +6,7 @@
 //! `1 − cost` in [0,1], 0 lethal, NaN unknown.
 
 pub mod layers;
+pub mod prior;
 pub mod registration;
 pub mod slope;
 
@@ -39,4 +40,6 @@ pub enum PriorError {
     OutsideImage,
     #[error("DEM: {0}")]
     BadDem(String),
+    #[error("GP: {0}")]
+    Gp(#[from] farsight_gp::GpError),
 }

@@ -19,7 +19,12 @@ impl Default for FitParams {
     fn default() -> Self {
         Self {
             training_max: 50_000,
-            hyper: HyperConfig::default(),
+            // Neighbouring pixels are near-duplicates, so the likelihood alone would shrink the lengthscales
+            // until the GP interpolates the drive and says nothing elsewhere: keep them ≥ one feature std.
+            hyper: HyperConfig {
+                lengthscale_bounds: (1.0, 1e3),
+                ..HyperConfig::default()
+            },
             sparse: SparseConfig::default(),
         }
     }
@@ -80,7 +85,7 @@ pub fn fit_prior(
     let gp = SparseGp::fit(&fit.kernel, &x, dim, &y, &params.sparse)?;
     let prediction = gp
         .into_predictor()
-        .predict_map_with_progress(features, dim, |done, total| progress(done, total))?;
+        .predict_map_with_progress(features, dim, progress)?;
     let traversability = prediction
         .mean
         .iter()

@@ -2,7 +2,7 @@
 //! published lengths of a degree.
 
 use farsight_prior::slope::{lethal_pixels, slope};
-use farsight_testkit::{peer, shared_data};
+use farsight_testkit::{peer_exchange, shared_data};
 use farsight_vehicle::geodesy::Geodetic;
 use farsight_world::dem::{Raster, read_esri_ascii, read_geotiff_dem};
 
@@ -12,30 +12,8 @@ fn check_against_numpy(dem: &Raster, dx_per_row: Vec<f64>, dy: f64, tolerance: f
         .map(|r| (0..dem.width).map(|c| dem.get(c, r)).collect())
         .collect();
     let request = serde_json::json!({ "z": z, "dx": dx_per_row, "dy": dy });
-    let mut cmd = peer("slope_reference.py");
-    cmd.stdin(std::process::Stdio::piped());
-    let child = {
-        use std::io::Write;
-        let mut child = cmd
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(request.to_string().as_bytes())
-            .unwrap();
-        child
-    };
-    let output = child.wait_with_output().unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let reference: Vec<Vec<Option<f64>>> = serde_json::from_slice(&output.stdout).unwrap();
+    let output = peer_exchange("slope_reference.py", &[], request.to_string().as_bytes());
+    let reference: Vec<Vec<Option<f64>>> = serde_json::from_slice(&output).unwrap();
     let ours = slope(dem).unwrap();
     let mut compared = 0;
     for (r, row) in reference.iter().enumerate() {

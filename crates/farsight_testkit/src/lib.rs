@@ -71,11 +71,41 @@ pub fn python() -> PathBuf {
     path
 }
 
-/// A Python peer script from `tests/peers/`, ready to run with the venv's interpreter.
+/// A Python peer script from `tests/peers/`, ready to run with the venv's interpreter. Tests run side by side,
+/// so the peer's BLAS gets one thread (spinning threads made the peers several times slower).
 pub fn peer(script: &str) -> Command {
     let mut command = Command::new(python());
-    command.arg(repo_root().join("tests/peers").join(script));
     command
+        .arg(repo_root().join("tests/peers").join(script))
+        .env("OPENBLAS_NUM_THREADS", "1");
+    command
+}
+
+/// Runs a peer with `args`, writes `request` to its stdin and returns its stdout; panics with its stderr unless
+/// it succeeded.
+pub fn peer_exchange(script: &str, args: &[&str], request: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut child = peer(script)
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start peer {script}: {e}"));
+    child
+        .stdin
+        .take()
+        .expect("piped stdin")
+        .write_all(request)
+        .unwrap_or_else(|e| panic!("peer {script} closed its input: {e}"));
+    let output = child.wait_with_output().expect("peer output");
+    assert!(
+        output.status.success(),
+        "peer {script} {args:?} failed ({}):\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output.stdout
 }
 
 /// Runs a command to completion and panics with its stderr unless it succeeded.

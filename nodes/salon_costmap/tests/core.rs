@@ -1,8 +1,6 @@
 //! salon_costmap's core against independent references: scikit-learn's GP, scipy's Welch, the pinhole closed
 //! form, the simulator's IMU and its LiDAR cloud format; malformed inputs are refused with a named problem.
 
-use std::io::Write;
-use std::process::Stdio;
 use std::time::Duration;
 
 use farsight_msgs::{
@@ -18,21 +16,12 @@ use rand::{RngExt, SeedableRng};
 use salon_costmap::{Centres, Gp, Kernel, SalonCostmap, SalonParams, welch};
 
 fn peer(mode: &str, request: serde_json::Value) -> serde_json::Value {
-    let mut child = farsight_testkit::peer("salon_reference.py")
-        .arg(mode)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("python peer");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(request.to_string().as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "peer failed");
-    serde_json::from_slice(&out.stdout).unwrap()
+    let reply = farsight_testkit::peer_exchange(
+        "salon_reference.py",
+        &[mode],
+        request.to_string().as_bytes(),
+    );
+    serde_json::from_slice(&reply).unwrap()
 }
 
 fn floats(v: &serde_json::Value) -> Vec<f64> {
