@@ -62,6 +62,10 @@ struct Features {
     /// Dimensions kept by the PCA
     #[arg(long, default_value_t = 16)]
     dim: usize,
+    /// Resample the image first so that one model patch covers this much ground [m] (default: the image's
+    /// own pixels; finer than the road's width helps the GP tell a road from the fields beside it)
+    #[arg(long)]
+    patch_ground_m: Option<f64>,
     #[arg(long, default_value_t = 2)]
     threads: usize,
     /// Output folder: features.npy ([H, W, dim] float32), features.png (first three channels), features.json
@@ -184,6 +188,7 @@ impl Features {
             tile_px: self.tile,
             stride_px: self.stride,
             dim: self.dim,
+            patch_ground_m: self.patch_ground_m,
             ..FeatureParams::default()
         };
         let progress = bar(0, "VFM tiles");
