@@ -44,17 +44,32 @@ impl PriorView<'_> {
             centre[0] - n as f64 * cell_px / 2.0,
             centre[1] - n as f64 * cell_px / 2.0,
         ];
-        // Sample each cell on a sub-grid no coarser than the pixels.
+        // Sample each cell on a sub-grid no coarser than the pixels; the sample columns and rows are the same
+        // for every row and column of cells, so their pixel indices are computed once.
         let sub = cell_px.ceil().max(1.0) as usize;
+        let samples = |origin: f64, limit: usize| -> Vec<Option<usize>> {
+            (0..n * sub)
+                .map(|k| {
+                    let (cell, s) = ((k / sub) as f64, (k % sub) as f64);
+                    let p = (origin + (cell + (s + 0.5) / sub as f64) * cell_px).floor();
+                    (p >= 0.0 && (p as usize) < limit).then_some(p as usize)
+                })
+                .collect()
+        };
+        let (cols, rows) = (
+            samples(corner[0], self.width),
+            samples(corner[1], self.height),
+        );
         let mut data = vec![0.0f32; n * n];
         for (i, out) in data.iter_mut().enumerate() {
-            let (c, r) = ((i % n) as f64, (i / n) as f64);
+            let (c, r) = (i % n, i / n);
             let (mut sum, mut count) = (0.0f32, 0);
-            'cell: for sr in 0..sub {
-                for sc in 0..sub {
-                    let px = corner[0] + (c + (sc as f64 + 0.5) / sub as f64) * cell_px;
-                    let py = corner[1] + (r + (sr as f64 + 0.5) / sub as f64) * cell_px;
-                    let t = self.at(px, py);
+            'cell: for row in &rows[r * sub..(r + 1) * sub] {
+                for col in &cols[c * sub..(c + 1) * sub] {
+                    let t = match (row, col) {
+                        (Some(row), Some(col)) => self.traversability[row * self.width + col],
+                        _ => f32::NAN,
+                    };
                     if t.is_nan() || t <= 0.0 {
                         sum = 0.0;
                         count = 1;
@@ -75,14 +90,6 @@ impl PriorView<'_> {
             },
             corner,
         )
-    }
-
-    fn at(&self, px: f64, py: f64) -> f32 {
-        let (c, r) = (px.floor(), py.floor());
-        if c < 0.0 || r < 0.0 || c as usize >= self.width || r as usize >= self.height {
-            return f32::NAN;
-        }
-        self.traversability[r as usize * self.width + c as usize]
     }
 }
 
