@@ -7,7 +7,7 @@ use clap::Args;
 use farsight_prior::layers::{Layer, write_png};
 use farsight_prior::prior::{FitParams, fit_prior};
 use farsight_prior::slope::{lethal_pixels, slope};
-use farsight_world::dem::{read_esri_ascii, read_geotiff_dem};
+use farsight_world::dem::read_dem;
 
 use crate::prior::{overlay, read_matching_features, read_satellite};
 use crate::progress::bar;
@@ -52,15 +52,8 @@ impl Fit {
         let lethal = match &self.dem {
             None => None,
             Some(dem_path) => {
-                let is_ascii = dem_path
-                    .extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("asc"));
-                let dem = if is_ascii {
-                    read_esri_ascii(dem_path)
-                } else {
-                    read_geotiff_dem(dem_path)
-                }
-                .with_context(|| format!("DEM {}", dem_path.display()))?;
+                let dem =
+                    read_dem(dem_path).with_context(|| format!("DEM {}", dem_path.display()))?;
                 let georef = satellite.georef;
                 let lethal = lethal_pixels(&dem, &slope(&dem)?, self.lethal_slope, w, h, &|p| {
                     georef.pixel_to_geodetic(p)

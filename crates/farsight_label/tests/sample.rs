@@ -24,6 +24,18 @@ fn pixel(east: f64, north: f64) -> [f64; 2] {
     ]
 }
 
+/// Traversability of every pixel from its centre's position, metres east and north of the vehicle.
+fn field(at: impl Fn([f64; 2]) -> f32) -> Vec<f32> {
+    (0..W * W)
+        .map(|i| {
+            at([
+                ((i % W) as f64 + 0.5 - W as f64 / 2.0) * PIXEL_M,
+                (W as f64 / 2.0 - (i / W) as f64 - 0.5) * PIXEL_M,
+            ])
+        })
+        .collect()
+}
+
 fn params(bins: HeadingBins) -> LabelParams {
     LabelParams {
         radius_m: 60.0,
@@ -47,16 +59,10 @@ fn at_a_fork_the_best_headings_are_the_two_branches() {
     let end = |bearing: f64| [60.0 * bearing.sin(), 60.0 * bearing.cos()];
     let (left, right) = (end(-30f64.to_radians()), end(30f64.to_radians()));
     let trail = [([0.0, 0.0], fork), (fork, left), (fork, right)];
-    let traversability: Vec<f32> = (0..W * W)
-        .map(|i| {
-            let p = [
-                ((i % W) as f64 + 0.5 - W as f64 / 2.0) * PIXEL_M,
-                (W as f64 / 2.0 - (i / W) as f64 - 0.5) * PIXEL_M,
-            ];
-            let on_trail = trail.iter().any(|&(a, b)| to_segment(p, a, b) < 2.0);
-            if on_trail { 1.0 } else { 0.15 }
-        })
-        .collect();
+    let traversability = field(|p| {
+        let on_trail = trail.iter().any(|&(a, b)| to_segment(p, a, b) < 2.0);
+        if on_trail { 1.0 } else { 0.15 }
+    });
     let prior = PriorView {
         width: W,
         height: W,
@@ -110,19 +116,13 @@ fn at_a_fork_the_best_headings_are_the_two_branches() {
 #[test]
 fn a_lake_ahead_hides_what_lies_beyond_it_and_the_demonstration_is_labelled() {
     // Open grass (0.7) with a lethal lake 15–25 m ahead, 16 m wide.
-    let traversability: Vec<f32> = (0..W * W)
-        .map(|i| {
-            let (e, n) = (
-                ((i % W) as f64 + 0.5 - W as f64 / 2.0) * PIXEL_M,
-                (W as f64 / 2.0 - (i / W) as f64 - 0.5) * PIXEL_M,
-            );
-            if (15.0..25.0).contains(&n) && e.abs() < 8.0 {
-                0.0
-            } else {
-                0.7
-            }
-        })
-        .collect();
+    let traversability = field(|[e, n]| {
+        if (15.0..25.0).contains(&n) && e.abs() < 8.0 {
+            0.0
+        } else {
+            0.7
+        }
+    });
     let prior = PriorView {
         width: W,
         height: W,

@@ -343,23 +343,19 @@ impl Registration {
         let far = grid_to_pixel.apply([w as f64, h as f64]);
         let xs = [pixels[0][0], pixels[1][0], pixels[2][0], far[0]];
         let ys = [pixels[0][1], pixels[1][1], pixels[2][1], far[1]];
-        let lo = |v: [f64; 4], n: usize| {
-            v.iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min)
-                .floor()
-                .clamp(0.0, n as f64) as usize
-        };
-        let hi = |v: [f64; 4], n: usize| {
-            v.iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil()
-                .clamp(0.0, n as f64) as usize
+        // The pixels the costmap's footprint touches, clipped to the image.
+        let span = |v: [f64; 4], n: usize| {
+            let (min, max) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            min.floor().clamp(0.0, n as f64) as usize..max.ceil().clamp(0.0, n as f64) as usize
         };
         let mut labelled = 0;
-        for row in lo(ys, self.height)..hi(ys, self.height) {
-            for col in lo(xs, self.width)..hi(xs, self.width) {
+        let cols = span(xs, self.width);
+        for row in span(ys, self.height) {
+            for col in cols.clone() {
                 let g = pixel_to_grid.apply([col as f64 + 0.5, row as f64 + 0.5]);
                 let (gc, gr) = (g[0].floor(), g[1].floor());
                 if gc < 0.0 || gr < 0.0 || gc >= w as f64 || gr >= h as f64 {

@@ -35,17 +35,10 @@ pub struct Vfm {
 impl Vfm {
     /// A model fed `(x/255 − mean)/std` per channel (`None`: x/255, for models that normalise inside).
     pub fn new(model: Model, patch_px: usize, normalize: Option<Normalize>) -> Self {
-        let n = normalize.unwrap_or(Normalize {
-            mean: [0.0; 3],
-            std: [1.0; 3],
-        });
-        let lut = std::array::from_fn(|c| {
-            std::array::from_fn(|level| (level as f32 / 255.0 - n.mean[c]) / n.std[c])
-        });
         Self {
             model,
             patch: patch_px,
-            lut,
+            lut: Normalize::table(normalize),
             tensor: Vec::new(),
         }
     }

@@ -26,6 +26,17 @@ impl Normalize {
         mean: [0.485, 0.456, 0.406],
         std: [0.229, 0.224, 0.225],
     };
+
+    /// The model input value of each 8-bit level, per channel (`None`: x/255).
+    pub fn table(normalize: Option<Self>) -> [[f32; 256]; 3] {
+        let n = normalize.unwrap_or(Self {
+            mean: [0.0; 3],
+            std: [1.0; 3],
+        });
+        std::array::from_fn(|c| {
+            std::array::from_fn(|level| (level as f32 / 255.0 - n.mean[c]) / n.std[c])
+        })
+    }
 }
 
 /// Reusable resize buffers and lookup tables for one input size.
@@ -40,17 +51,10 @@ pub struct Preprocessor {
 
 impl Preprocessor {
     pub fn new(input: [u32; 2], fit: Fit, normalize: Option<Normalize>) -> Self {
-        let n = normalize.unwrap_or(Normalize {
-            mean: [0.0; 3],
-            std: [1.0; 3],
-        });
-        let lut = std::array::from_fn(|c| {
-            std::array::from_fn(|level| (level as f32 / 255.0 - n.mean[c]) / n.std[c])
-        });
         Self {
             input,
             fit,
-            lut,
+            lut: Normalize::table(normalize),
             resizer: Resizer::new(),
             resized: Vec::new(),
         }

@@ -314,17 +314,21 @@ impl Default for DemOptions {
 
 /// Reads `path` (`.asc` or `.tif`/`.tiff`) and builds a world from it.
 pub fn load_world(path: &Path, options: &DemOptions) -> Result<World, DemError> {
+    world_from_raster(path, read_dem(path)?, options)
+}
+
+/// Reads a DEM by its file type: ESRI ASCII (`.asc`) or GeoTIFF (`.tif`, `.tiff`).
+pub fn read_dem(path: &Path) -> Result<Raster, DemError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let raster = match ext.as_str() {
-        "asc" => read_esri_ascii(path)?,
-        "tif" | "tiff" => read_geotiff_dem(path)?,
-        _ => return Err(fmt_err(path, "unknown DEM type (want .asc, .tif or .tiff)")),
-    };
-    world_from_raster(path, raster, options)
+    match ext.as_str() {
+        "asc" => read_esri_ascii(path),
+        "tif" | "tiff" => read_geotiff_dem(path),
+        _ => Err(fmt_err(path, "unknown DEM type (want .asc, .tif or .tiff)")),
+    }
 }
 
 /// Metres per raster unit (x, y) at the raster's centre.
