@@ -1,9 +1,9 @@
 # affordance_head: FeatureMap → decoder heatmap → heading scores (eq. 8 of the paper).
 affordance_head:
   ros__parameters:
-    # UNTRAINED placeholder until the training pipeline exists: `cargo run -p farsight_decoder --example
-    # export_decoder -- .cache/models/affordance_decoder_untrained.onnx` writes it (seeded weights, 384 channels).
-    decoder_path: .cache/models/affordance_decoder_untrained.onnx
+    # The default decoder, trained by `cargo xtask dataset && cargo xtask evaluate` (ours, eq. 9) on DINOv2-S/14
+    # features at 224×126 (README, "Training and evaluation"); relative to the working directory.
+    decoder_path: crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx
     onnxruntime_library: ""       # empty: $ORT_DYLIB_PATH
     threads: 1
     heading_bins: 128             # K bins over [heading_min, heading_max) in base_link [rad]

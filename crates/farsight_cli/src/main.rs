@@ -1,11 +1,15 @@
 //! `farsight`: one binary for the project's tools. Each subcommand is a module that parses its own arguments
 //! and makes a thin call into the library that does the work, so the tools stay testable without this binary.
 
+mod eval;
+mod features;
 mod fit;
 mod label;
 mod launch;
 mod prior;
 mod progress;
+mod record;
+mod train;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -29,6 +33,10 @@ enum Command {
     Launch(launch::LaunchCommand),
     Prior(prior::PriorCommand),
     Label(label::LabelCommand),
+    Record(record::RecordCommand),
+    Features(features::FeaturesCommand),
+    Train(train::TrainCommand),
+    Eval(eval::EvalCommand),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +54,10 @@ fn main() -> ExitCode {
         Command::Launch(command) => command.run(),
         Command::Prior(command) => command.run(),
         Command::Label(command) => command.run(),
+        Command::Record(command) => command.run(),
+        Command::Features(command) => command.run(),
+        Command::Train(command) => command.run(),
+        Command::Eval(command) => command.run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

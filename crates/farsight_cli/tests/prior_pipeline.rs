@@ -2,8 +2,10 @@
 //! satellite product, a drive log (odometry, GPS, costmaps cut from the world's true cost, camera), then
 //! `prior register`, `prior features`, `prior fit` and `label`, each reading what the one before wrote.
 
+mod common;
+
+use common::farsight;
 use std::path::Path;
-use std::process::Command;
 
 use farsight_bag::BagWriter;
 use farsight_msgs::CostMap;
@@ -13,7 +15,6 @@ use farsight_msgs::nav_msgs::msg::{MapMetaData, Odometry};
 use farsight_msgs::sensor_msgs::msg::{CameraInfo, Image, NavSatFix, NavSatStatus};
 use farsight_msgs::std_msgs::msg::Header;
 use farsight_prior::layers::Layer;
-use farsight_testkit::{onnxruntime_library, repo_root};
 use farsight_vehicle::geodesy::EnuFrame;
 use farsight_world::products::{SatelliteParams, satellite_image, write_satellite_geotiff};
 use farsight_world::truth::{DEFAULT_LETHAL_SLOPE_RAD, true_cost};
@@ -145,20 +146,6 @@ fn write_drive(bag: &Path, truth: &Grid<f32>, frame: &EnuFrame) {
         }
     }
     w.finish().unwrap();
-}
-
-fn farsight(args: &[&str]) {
-    let output = Command::new(env!("CARGO_BIN_EXE_farsight"))
-        .args(args)
-        .current_dir(repo_root())
-        .env("ORT_DYLIB_PATH", onnxruntime_library())
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "farsight {args:?}:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
 }
 
 #[test]
@@ -299,6 +286,24 @@ fn register_features_fit_and_label_a_simulated_drive() {
                 .as_f64()
                 .expect("a demonstration");
             assert!(heading.abs() < 0.1, "sample {row}: {heading}");
+            // The logged future in base_link: straight ahead along x, every half metre or so.
+            let future = line["future_base_link"]
+                .as_array()
+                .expect("future_base_link");
+            assert!(
+                future.len() > 20,
+                "sample {row}: {} future points",
+                future.len()
+            );
+            let mut last_x = 0.0;
+            for p in future {
+                let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+                assert!(
+                    y.abs() < 0.02 && x > last_x && x <= 60.0,
+                    "sample {row}: ({x}, {y})"
+                );
+                last_x = x;
+            }
         }
     }
     assert!(dataset.join("previews/000000.png").exists());

@@ -198,6 +198,16 @@ impl HeadingTable {
         })
     }
 
+    /// The heatmap's intrinsics (its size is the heatmap's).
+    pub fn camera(&self) -> &Intrinsics {
+        &self.camera
+    }
+
+    /// The heading bins scores are folded into.
+    pub fn bins(&self) -> &HeadingBins {
+        &self.bins
+    }
+
     /// Pixel index (row-major, v·width + u) of each (pixel, bin) pair.
     pub fn pixel_indices(&self) -> &[u32] {
         &self.pixels

@@ -210,6 +210,7 @@ pub fn write_dataset(
                 "yaw_enu_rad": pose.yaw + alignment.rotation,
                 "pixel": here,
                 "demonstrated_heading": l.demonstrated.map(|d| d.heading),
+                "future_base_link": future_base_link(&track, stamp, FUTURE_IN_IMAGE_M),
                 "paths": labels.paths.len(),
                 "frontiers": l.frontiers.len(),
             });
@@ -266,6 +267,40 @@ fn frontier_rule(
         visible_bins: table.covered_bins(),
         min_distance_m: params.min_distance_m,
     })
+}
+
+/// How far ahead the logged trajectory is kept in base_link: beyond this a path is a pixel or less in the
+/// image of any camera here.
+const FUTURE_IN_IMAGE_M: f64 = 60.0;
+
+/// The logged trajectory after `stamp` in the base_link frame at `stamp` (x forward, y left; metres, rounded
+/// to centimetres), every half metre, out to `max_m` from the vehicle: what image-space baselines (LRN)
+/// project into the image.
+fn future_base_link(
+    track: &farsight_prior::registration::Track,
+    stamp: i64,
+    max_m: f64,
+) -> Vec<[f64; 2]> {
+    let Some(now) = track.at(stamp) else {
+        return Vec::new();
+    };
+    let (s, c) = now.yaw.sin_cos();
+    let samples = track.samples();
+    let start = samples.partition_point(|p| p.stamp_ns <= stamp);
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut last = [0.0, 0.0];
+    for p in &samples[start..] {
+        let (dx, dy) = (p.x - now.x, p.y - now.y);
+        let local = [c * dx + s * dy, -s * dx + c * dy];
+        if local[0].hypot(local[1]) > max_m {
+            break;
+        }
+        if (local[0] - last[0]).hypot(local[1] - last[1]) >= 0.5 {
+            out.push(local.map(|v| (v * 100.0).round() / 100.0));
+            last = local;
+        }
+    }
+    out
 }
 
 /// The logged trajectory after `stamp`, in satellite pixels, every half metre or so, out to `radius_m`.

@@ -8,6 +8,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
+mod dataset;
+
 #[derive(Parser)]
 #[command(about = "farsight project tasks")]
 struct Cli {
@@ -35,6 +37,20 @@ enum Task {
         /// Wall-clock limit after which the drive is stopped with SIGINT [s].
         #[arg(long, default_value_t = 1200)]
         limit_s: u64,
+    },
+    /// Record the simulated demonstration drives and build their priors, labels and feature caches
+    /// (train, similar and OOD splits; see crates/xtask/src/dataset.rs). Resumes where it stopped.
+    Dataset {
+        #[arg(long, default_value = "data")]
+        out: PathBuf,
+    },
+    /// Train ours, DOS and LRN on the training split of `cargo xtask dataset` and evaluate them and NFE on
+    /// the held-out splits: DATA/models/<method>/, DATA/eval/tables.md, metrics.json and charts.
+    Evaluate {
+        #[arg(long, default_value = "data")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 10)]
+        epochs: usize,
     },
 }
 
@@ -362,6 +378,14 @@ fn demo(course: &Path, limit_s: u64) -> Result<()> {
     Ok(())
 }
 
+/// The release `farsight` binary (the offline tools are too slow unoptimised).
+fn build_farsight() -> Result<PathBuf> {
+    run(Command::new("cargo")
+        .current_dir(root())
+        .args(["build", "--release", "-p", "farsight"]))?;
+    Ok(root().join("target/release/farsight"))
+}
+
 fn main() -> Result<()> {
     match Cli::parse().task {
         Task::Setup => {
@@ -369,5 +393,15 @@ fn main() -> Result<()> {
         }
         Task::Test { nextest_args } => test(nextest_args),
         Task::Demo { course, limit_s } => demo(&course, limit_s),
+        Task::Dataset { out } => {
+            let ort = setup()?;
+            let farsight = build_farsight()?;
+            dataset::build(&root().join(out), &farsight, &ort)
+        }
+        Task::Evaluate { out, epochs } => {
+            let ort = setup()?;
+            let farsight = build_farsight()?;
+            dataset::evaluate(&root().join(out), &farsight, &ort, epochs)
+        }
     }
 }

@@ -31,7 +31,8 @@ pub struct HeadParams {
 impl Default for HeadParams {
     fn default() -> Self {
         Self {
-            decoder_path: ".cache/models/affordance_decoder_untrained.onnx".into(),
+            decoder_path: "crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx"
+                .into(),
             onnxruntime_library: String::new(),
             threads: 1,
             heading_bins: 128,

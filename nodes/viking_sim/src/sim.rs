@@ -150,6 +150,11 @@ impl Sim {
         &self.camera
     }
 
+    /// Replaces the camera (intrinsics and mount), e.g. the other camera of an out-of-distribution recording.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.camera = camera;
+    }
+
     /// The episode being judged, when the scenario is a course.
     pub fn episode(&self) -> Option<&Episode> {
         self.episode.as_ref()
