@@ -25,6 +25,7 @@ use farsight_prior::registration::{LogTopics, Track, read_track};
 use farsight_sensors::{Camera, HitKind, Pose, Scene};
 use farsight_vehicle::geodesy::EnuFrame;
 use farsight_world::{Pose2, WorldParams, generate};
+use frontier_selector::geometry::wrap;
 use frontier_selector::values::{Layout, frontier_values};
 use serde::Deserialize;
 
@@ -157,10 +158,6 @@ impl WorldTruth {
 /// The grid frame has y southwards: headings turn the other way.
 fn grid_heading(enu_heading: f64) -> f64 {
     -enu_heading
-}
-
-fn wrap(a: f64) -> f64 {
-    frontier_selector::geometry::wrap(a)
 }
 
 impl EvalCommand {

@@ -203,16 +203,20 @@ pub struct FeatureCache {
 }
 
 impl FeatureCache {
-    /// The camera of the decoder's heatmap (4× the feature grid) at `mount`: the model input's intrinsics
-    /// rescaled as affordance_head rescales them for its heading table.
+    /// The model input's intrinsics rescaled to the decoder's heatmap (4× the feature grid), as
+    /// affordance_head rescales them for its heading table.
+    pub fn heatmap_intrinsics(&self) -> farsight_heading::Intrinsics {
+        farsight_heading::Intrinsics::from_k(&self.k, self.image_width, self.image_height)
+            .rescaled(4 * self.width as u32, 4 * self.height as u32)
+    }
+
+    /// The camera of the decoder's heatmap at `mount` (for rendering and projecting into it).
     pub fn heatmap_camera(&self, mount: farsight_sensors::Pose) -> farsight_sensors::Camera {
-        let (w, h) = (4 * self.width as u32, 4 * self.height as u32);
-        let k = farsight_heading::Intrinsics::from_k(&self.k, self.image_width, self.image_height)
-            .rescaled(w, h);
+        let k = self.heatmap_intrinsics();
         farsight_sensors::Camera {
             intrinsics: farsight_sensors::Intrinsics {
-                width: w,
-                height: h,
+                width: k.width,
+                height: k.height,
                 fx: k.fx,
                 fy: k.fy,
                 cx: k.cx,

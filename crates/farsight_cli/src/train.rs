@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use farsight_heading::{HeadingTable, Intrinsics as HeadingIntrinsics, Mount};
+use farsight_heading::{HeadingTable, Mount};
 use farsight_sensors::{Camera, Pose};
 use farsight_train::{Method, Progress, Samples, TrainParams, loss_curve_png, train};
 use nalgebra::Point3;
@@ -234,12 +234,9 @@ impl TrainCommand {
 
 /// The heatmap's camera (the model input's intrinsics at 4× the feature grid) and affordance_head's table.
 fn heading_table(g: &Geometry) -> anyhow::Result<HeadingTable> {
-    let c = &g.cache;
-    let camera = HeadingIntrinsics::from_k(&c.k, c.image_width, c.image_height)
-        .rescaled(4 * c.width as u32, 4 * c.height as u32);
     let [roll, pitch, yaw] = g.mount_rpy;
     Ok(HeadingTable::new(
-        camera,
+        g.cache.heatmap_intrinsics(),
         &Mount::from_rpy(roll, pitch, yaw),
         g.bins.heading_bins(),
     )?)
