@@ -12,17 +12,16 @@ use anyhow::{Context, bail};
 use clap::Args;
 use farsight_bag::BagReader;
 use farsight_eval::{
-    Better, Confusion, LocalPlanner, Table, average_precision, heading_error, modified_hausdorff,
-    roc_auc, truncate_to_radius,
+    GoalTask, PathRaster, PixelTruth, Report, Settings, SplitTally, ground_truth_mask,
 };
 use farsight_fmm::{Grid, Point, TravelTime, travel_time_from_point};
-use farsight_label::frontier::{FrontierRule, GridPose};
-use farsight_label::sample::{LabelParams, PriorView, label_pose};
+use farsight_label::frontier::FrontierRule;
+use farsight_label::sample::{LabelParams, PoseLabels, PriorView, label_pose};
 use farsight_msgs::FeatureMap;
 use farsight_msgs::sensor_msgs::msg::CameraInfo;
 use farsight_prior::layers::Layer;
 use farsight_prior::registration::{LogTopics, Track, read_track};
-use farsight_sensors::{Camera, HitKind, Pose, Scene};
+use farsight_sensors::{Camera, Pose, Scene};
 use farsight_vehicle::geodesy::EnuFrame;
 use farsight_world::{Pose2, WorldParams, generate};
 use frontier_selector::geometry::wrap;
@@ -32,6 +31,9 @@ use serde::Deserialize;
 use crate::features::{CameraFile, DatasetInfo, FeatureCache, read_index, read_json};
 use crate::prior::read_satellite;
 use crate::progress::bar;
+
+/// Goal-conditioned columns without a decoder: driving at the goal, and the true frontiers.
+const BASELINES: [&str; 2] = ["NFE", "True A*"];
 
 /// Evaluate decoders against the simulator's ground truth: Markdown tables, JSON and PNG charts
 #[derive(Debug, Args)]
@@ -49,28 +51,23 @@ pub struct EvalCommand {
     /// σ of the goal Gaussian D_k [rad] (frontier_selector's goal_sigma_rad)
     #[arg(long, default_value_t = 0.5)]
     goal_sigma: f64,
-    /// A bin or pixel is predicted a frontier at this fraction of the image's largest score
+    /// A bin or pixel is predicted a frontier at this fraction (in (0, 1]) of the sample's largest score
     #[arg(long, default_value_t = 0.5)]
     threshold: f64,
+    /// A predicted bin this many bins from a true frontier bin (and the other way round) counts as found
+    #[arg(long, default_value_t = 2)]
+    tolerance_bins: usize,
     /// Pixels whose ground point is this close to a viable frontier path are positives [m]
     #[arg(long, default_value_t = 1.5)]
     path_half_width: f64,
+    /// Table I's far field: the ground beyond this distance from the vehicle [m]
+    #[arg(long, default_value_t = 20.0)]
+    far_field_m: f64,
     /// Evaluate one sample in this many
     #[arg(long, default_value_t = 1)]
     every: usize,
     #[arg(short, long)]
     out: PathBuf,
-}
-
-/// Per method and split, everything the tables pool.
-#[derive(Debug, Default, Clone)]
-struct Tally {
-    pixel_scores: Vec<f64>,
-    pixel_truth: Vec<bool>,
-    pixels: Confusion,
-    headings: Confusion,
-    heading_errors: Vec<f64>,
-    mhd: Vec<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -155,19 +152,20 @@ impl WorldTruth {
     }
 }
 
-/// The grid frame has y southwards: headings turn the other way.
-fn grid_heading(enu_heading: f64) -> f64 {
-    -enu_heading
-}
-
 impl EvalCommand {
     pub fn run(self) -> anyhow::Result<()> {
         if self.every == 0
             || self.horizon.is_nan()
             || self.horizon <= 0.0
-            || !(0.0..=1.0).contains(&self.threshold)
+            || self.threshold.is_nan()
+            || self.threshold <= 0.0
+            || self.threshold > 1.0
+            || self.far_field_m.is_nan()
+            || self.far_field_m < 0.0
         {
-            bail!("--every ≥ 1, --horizon > 0 and --threshold in [0, 1] are required");
+            bail!(
+                "--every ≥ 1, --horizon > 0, --threshold in (0, 1] and --far-field-m ≥ 0 are required"
+            );
         }
         let models: Vec<(String, String)> = self
             .models
@@ -182,21 +180,39 @@ impl EvalCommand {
         crate::prior::create_dir(&self.out)?;
         let mut results = Vec::new();
         for (split, datasets) in &splits {
-            let mut tallies = vec![Tally::default(); models.len() + 1];
+            let mut tally = SplitTally::new(models.len(), BASELINES.len());
             for dataset in datasets.split(',') {
-                self.evaluate_dataset(Path::new(dataset), &models, &mut tallies)
+                self.evaluate_dataset(Path::new(dataset), &models, &mut tally)
                     .with_context(|| format!("split {split}: {dataset}"))?;
             }
-            results.push((split.clone(), tallies));
+            results.push((split.clone(), tally));
         }
-        self.write_report(&models, &results)
+        let names: Vec<&str> = models.iter().map(|(n, _)| n.as_str()).collect();
+        let settings = Settings {
+            threshold: self.threshold,
+            tolerance_bins: self.tolerance_bins,
+            far_field_m: self.far_field_m,
+        };
+        let report = Report::new(&names, &BASELINES, &results, settings)?;
+        let markdown = report.markdown();
+        std::fs::write(self.out.join("tables.md"), &markdown)?;
+        std::fs::write(
+            self.out.join("metrics.json"),
+            serde_json::to_string_pretty(&report.metrics)?,
+        )?;
+        for (file, chart) in report.charts()? {
+            chart.save(self.out.join(file))?;
+        }
+        println!("{markdown}");
+        eprintln!("tables, metrics.json and charts → {}", self.out.display());
+        Ok(())
     }
 
     fn evaluate_dataset(
         &self,
         dataset: &Path,
         models: &[(String, String)],
-        tallies: &mut [Tally],
+        tally: &mut SplitTally,
     ) -> anyhow::Result<()> {
         let world_dir = dataset
             .parent()
@@ -287,20 +303,14 @@ impl EvalCommand {
                 skipped += 1;
                 continue;
             };
-            let mask = ground_truth_mask(
-                &world,
-                &hit_camera,
-                &truth,
-                &label_params.rule,
-                pose_on_ground(&world, pose.x, pose.y, pose.yaw)?,
-                self.path_half_width,
-            );
+            let frontier: Vec<bool> = truth.labels.frontier.iter().map(|&p| p > 0.0).collect();
+            let vehicle = pose_on_ground(&world, pose.x, pose.y, pose.yaw)?;
+            let mask = self.mask(&world, &hit_camera, &truth, &label_params.rule, &vehicle);
             let map = feature_map(&cache, features.slice(ndarray::s![row.row, .., .., ..]));
 
             // The goal-conditioned task: the privileged path to the drive's goal, when it is beyond 2H.
-            let goal = world.goals.get(&row.bag).copied();
             let start = world.grid_point([pose.x, pose.y]);
-            let global = match goal {
+            let goal = match world.goals.get(&row.bag).copied() {
                 Some(g) if (g[0] - pose.x).hypot(g[1] - pose.y) > 2.0 * self.horizon => {
                     if !to_goal.contains_key(&row.bag) {
                         let [x, y] = world.grid_point(g);
@@ -326,84 +336,50 @@ impl EvalCommand {
                                 .ok()
                         })
                         .map(|p| p.iter().rev().map(|q| [q.x, q.y]).collect::<Vec<_>>())
-                        .map(|p| (p, (g[1] - pose.y).atan2(g[0] - pose.x)))
+                        .and_then(|global| {
+                            GoalTask::new(&grid, &world.truth.data, start, global, self.horizon)
+                                .ok()
+                        })
+                        .map(|task| (task, wrap((g[1] - pose.y).atan2(g[0] - pose.x) - pose.yaw)))
                 }
                 _ => None,
             };
-            let planner = global
-                .as_ref()
-                .map(|_| LocalPlanner::new(&grid, &world.truth.data, start, self.horizon))
-                .transpose()
-                .ok()
-                .flatten();
-            let truncated = global
-                .as_ref()
-                .and_then(|(p, _)| truncate_to_radius(p, start, self.horizon).ok());
-            let judge = |tally: &mut Tally, heading_base: f64| {
-                let (Some(planner), Some((global, _)), Some(truncated)) =
-                    (&planner, &global, &truncated)
-                else {
-                    return;
-                };
-                let Ok(local) = planner.plan(grid_heading(pose.yaw + heading_base)) else {
-                    return;
-                };
-                if let Ok(e) = heading_error(&local.path, global, start, self.horizon) {
-                    tally.heading_errors.push(e);
-                }
-                if let Ok(d) = modified_hausdorff(&local.path, &truncated.path) {
-                    tally.mhd.push(d);
-                }
-            };
-            let goal_heading = global.as_ref().map(|(_, h)| wrap(h - pose.yaw));
+            // Headings in base_link; the task's grid has y southwards, so they turn the other way there.
+            let judge =
+                |(task, _): &(GoalTask, f64), heading: f64| task.judge(-(pose.yaw + heading));
 
-            for (head, tally) in heads.iter_mut().zip(tallies.iter_mut()) {
+            let mut outcomes = Vec::with_capacity(heads.len() + 1);
+            for (head, method) in heads.iter_mut().zip(&mut tally.methods) {
                 let outputs = head.on_features(&map)?;
                 let scores = &outputs.scores.scores;
-                let best = scores
-                    .iter()
-                    .filter(|s| s.is_finite())
-                    .fold(0.0f32, |m, &s| m.max(s));
-                let cut = self.threshold as f32 * best;
-                let (pred, actual): (Vec<bool>, Vec<bool>) = (0..bins.count)
-                    .filter(|&b| visible[b] && scores[b].is_finite())
-                    .map(|b| {
-                        (
-                            best > 0.0 && scores[b] >= cut,
-                            truth.labels.frontier[b] > 0.0,
-                        )
-                    })
-                    .unzip();
-                tally.headings += Confusion::from(&pred, &actual)?;
+                method.add_headings(
+                    scores,
+                    &visible,
+                    &frontier,
+                    self.threshold,
+                    self.tolerance_bins,
+                )?;
                 let heat: Vec<f32> = outputs
                     .heatmap
                     .data
                     .chunks_exact(4)
                     .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                     .collect();
-                let top = heat.iter().fold(0.0f32, |m, &p| m.max(p));
-                let (pred, actual): (Vec<bool>, Vec<bool>) = heat
-                    .iter()
-                    .zip(&mask)
-                    .filter_map(|(&p, m)| {
-                        m.map(|m| (top > 0.0 && p >= self.threshold as f32 * top, m))
-                    })
-                    .unzip();
-                tally.pixels += Confusion::from(&pred, &actual)?;
-                for (&p, m) in heat.iter().zip(&mask) {
-                    if let Some(m) = m {
-                        tally.pixel_scores.push(f64::from(p));
-                        tally.pixel_truth.push(*m);
-                    }
-                }
-                if let Some(goal_heading) = goal_heading {
-                    let (_, k) = frontier_values(&layout, scores, goal_heading, self.goal_sigma);
-                    judge(tally, k.map_or(goal_heading, |k| layout.centre(k)));
+                method.add_image(&heat, &mask, self.threshold)?;
+                if let Some(goal) = &goal {
+                    let (_, k) = frontier_values(&layout, scores, goal.1, self.goal_sigma);
+                    outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
                 }
             }
-            if let Some(goal_heading) = goal_heading {
-                let nfe = tallies.last_mut().expect("NFE's tally");
-                judge(nfe, goal_heading);
+            tally.samples += 1;
+            if let Some(goal) = &goal {
+                // NFE heads for the goal; the true frontiers (A*_k of the true map) are the selection rule's
+                // upper bound: what V_k = A_k·D_k chooses when A is right.
+                outcomes.push(judge(goal, goal.1));
+                let (_, k) =
+                    frontier_values(&layout, &truth.labels.affordance, goal.1, self.goal_sigma);
+                outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
+                tally.add_outcomes(&outcomes);
             }
         }
         progress.finish_and_clear();
@@ -416,114 +392,39 @@ impl EvalCommand {
         Ok(())
     }
 
-    fn write_report(
+    /// Table I's truth for one sample: the viable paths up to their frontiers, `path_half_width` wide, seen
+    /// through the heatmap's camera from the vehicle.
+    fn mask(
         &self,
-        models: &[(String, String)],
-        results: &[(String, Vec<Tally>)],
-    ) -> anyhow::Result<()> {
-        let names: Vec<&str> = models.iter().map(|(n, _)| n.as_str()).collect();
-        let mut with_nfe = names.clone();
-        with_nfe.push("NFE");
-        let mut image = Table::new("Environment", &names);
-        let mut heading = Table::new("Split - metric type", &with_nfe);
-        let mut json = serde_json::Map::new();
-        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-        for (split, tallies) in results {
-            let models_only = &tallies[..names.len()];
-            let row = |f: &dyn Fn(&Tally) -> Option<f64>| -> Vec<Option<f64>> {
-                models_only.iter().map(f).collect()
+        world: &WorldTruth,
+        camera: &Camera,
+        truth: &PoseLabels,
+        rule: &FrontierRule,
+        vehicle: &Pose,
+    ) -> Vec<Option<PixelTruth>> {
+        let mut paths = PathRaster::new(world.truth.width, world.truth.height);
+        for path in &truth.paths {
+            let Some(frontier) = rule.frontier(&truth.crop, &truth.pose, path) else {
+                continue;
             };
-            let auroc = row(&|t| roc_auc(&t.pixel_scores, &t.pixel_truth).ok());
-            let auprc = row(&|t| average_precision(&t.pixel_scores, &t.pixel_truth).ok());
-            image.push(split, "AUROC", Better::Higher, &auroc)?;
-            image.push(split, "AUPRC", Better::Higher, &auprc)?;
-            image.push(split, "F1", Better::Higher, &row(&|t| Some(t.pixels.f1())))?;
-            image.push(
-                split,
-                "Precision",
-                Better::Higher,
-                &row(&|t| Some(t.pixels.precision())),
-            )?;
-            image.push(
-                split,
-                "Recall",
-                Better::Higher,
-                &row(&|t| Some(t.pixels.recall())),
-            )?;
-            let with_none = |v: Vec<Option<f64>>| -> Vec<Option<f64>> {
-                v.into_iter().chain(std::iter::once(None)).collect()
-            };
-            let group = format!("{split} - classification");
-            heading.push(
-                &group,
-                "F1",
-                Better::Higher,
-                &with_none(row(&|t| Some(t.headings.f1()))),
-            )?;
-            heading.push(
-                &group,
-                "Precision",
-                Better::Higher,
-                &with_none(row(&|t| Some(t.headings.precision()))),
-            )?;
-            heading.push(
-                &group,
-                "Recall",
-                Better::Higher,
-                &with_none(row(&|t| Some(t.headings.recall()))),
-            )?;
-            let group = format!("{split} - goal-conditioned");
-            let all = |f: &dyn Fn(&Tally) -> Option<f64>| -> Vec<Option<f64>> {
-                tallies.iter().map(f).collect()
-            };
-            heading.push(
-                &group,
-                "Heading error [rad]",
-                Better::Lower,
-                &all(&|t| mean(&t.heading_errors)),
-            )?;
-            heading.push(&group, "MHD [m]", Better::Lower, &all(&|t| mean(&t.mhd)))?;
-            let per_method: serde_json::Map<String, serde_json::Value> = with_nfe
+            let end = path
                 .iter()
-                .zip(tallies)
-                .map(|(name, t)| {
-                    (
-                        name.to_string(),
-                        serde_json::json!({
-                            "pixels": t.pixel_truth.len(),
-                            "positive_pixels": t.pixel_truth.iter().filter(|&&m| m).count(),
-                            "pixel_confusion": format!("{:?}", t.pixels),
-                            "heading_confusion": format!("{:?}", t.headings),
-                            "goal_conditioned_samples": t.heading_errors.len(),
-                            "heading_error_rad": mean(&t.heading_errors),
-                            "mhd_m": mean(&t.mhd),
-                        }),
-                    )
-                })
-                .collect();
-            json.insert(split.clone(), serde_json::Value::Object(per_method));
+                .position(|p| *p == frontier.point)
+                .unwrap_or(path.len() - 1);
+            let pixels: Vec<[f64; 2]> = path[..=end].iter().map(|&p| truth.to_pixel(p)).collect();
+            paths.draw(&pixels, self.path_half_width / world.pixel_m);
         }
-        let markdown = format!(
-            "## Table I: image-space affordance classification\n\n{}\n\n## Table II: offline frontier estimation\n\n{}\n",
-            image.to_markdown(),
-            heading.to_markdown()
-        );
-        std::fs::write(self.out.join("tables.md"), &markdown)?;
-        std::fs::write(
-            self.out.join("metrics.json"),
-            serde_json::to_string_pretty(&json)?,
-        )?;
-        for (table, metric, file) in [
-            (&image, "AUROC", "auroc.png"),
-            (&heading, "Recall", "heading_recall.png"),
-            (&heading, "Heading error [rad]", "heading_error.png"),
-            (&heading, "MHD [m]", "mhd.png"),
-        ] {
-            table.bar_chart(metric)?.save(self.out.join(file))?;
-        }
-        println!("{markdown}");
-        eprintln!("tables, metrics.json and charts → {}", self.out.display());
-        Ok(())
+        let hits = camera
+            .render_with_hits(&world.scene, vehicle)
+            .hits
+            .unwrap_or_default();
+        ground_truth_mask(
+            &hits,
+            &paths,
+            |p| world.pixel(p),
+            [vehicle.x, vehicle.y],
+            self.far_field_m,
+        )
     }
 }
 
@@ -538,70 +439,6 @@ fn pose_on_ground(world: &WorldTruth, x: f64, y: f64, yaw: f64) -> anyhow::Resul
     .map_err(|e| anyhow::anyhow!("vehicle at ({x:.1}, {y:.1}): {e}"))?;
     let s = vehicle.state();
     Ok(Pose::new(s.x, s.y, s.z, s.roll, s.pitch, s.yaw))
-}
-
-/// Per heatmap pixel: `Some(true)` where its ray meets the ground on a viable frontier path (the part from the
-/// vehicle to the path's frontier), `Some(false)` on other ground or obstacles, `None` for sky.
-fn ground_truth_mask(
-    world: &WorldTruth,
-    camera: &Camera,
-    truth: &farsight_label::sample::PoseLabels,
-    rule: &FrontierRule,
-    vehicle: Pose,
-    half_width_m: f64,
-) -> Vec<Option<bool>> {
-    // Viable paths rasterised into satellite pixels, widened by the half width.
-    let (w, h) = (world.truth.width, world.truth.height);
-    let mut on_path = vec![false; w * h];
-    let radius_px = half_width_m / world.pixel_m;
-    let r = radius_px.ceil() as i64;
-    let pose = GridPose {
-        position: truth.pose.position,
-        yaw: truth.pose.yaw,
-    };
-    for path in &truth.paths {
-        let Some(frontier) = rule.frontier(&truth.crop, &pose, path) else {
-            continue;
-        };
-        let end = path
-            .iter()
-            .position(|p| *p == frontier.point)
-            .unwrap_or(path.len() - 1);
-        for pair in path[..=end].windows(2) {
-            let (a, b) = (truth.to_pixel(pair[0]), truth.to_pixel(pair[1]));
-            let steps = ((b[0] - a[0]).hypot(b[1] - a[1]) / 0.5).ceil().max(1.0) as usize;
-            for s in 0..=steps {
-                let f = s as f64 / steps as f64;
-                let p = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
-                for dr in -r..=r {
-                    for dc in -r..=r {
-                        if ((dc * dc + dr * dr) as f64).sqrt() > radius_px {
-                            continue;
-                        }
-                        let (c, rr) = (p[0].floor() as i64 + dc, p[1].floor() as i64 + dr);
-                        if c >= 0 && rr >= 0 && (c as usize) < w && (rr as usize) < h {
-                            on_path[rr as usize * w + c as usize] = true;
-                        }
-                    }
-                }
-            }
-        }
-    }
-    let frame = camera.render_with_hits(&world.scene, &vehicle);
-    frame
-        .hits
-        .unwrap_or_default()
-        .iter()
-        .map(|hit| match hit.kind {
-            HitKind::Sky => None,
-            HitKind::Trunk | HitKind::Crown => Some(false),
-            HitKind::Ground => {
-                let [c, r] = world.pixel([f64::from(hit.point[0]), f64::from(hit.point[1])]);
-                let inside = c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h;
-                Some(inside && on_path[r as usize * w + c as usize])
-            }
-        })
-        .collect()
 }
 
 /// A cached feature map as the FeatureMap affordance_head receives.

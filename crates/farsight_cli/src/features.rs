@@ -125,8 +125,35 @@ impl FeaturesCommand {
             .into_iter()
             .map(|m| m.expect("every row filled"))
             .collect();
+        check_label_camera(&self.dataset, &maps[0].camera_info)?;
         write_cache(&self.dataset, &maps)
     }
+}
+
+/// The labels' field of view was computed for the camera the model sees (`farsight label --vfm-*`): features
+/// computed for another input would pair labels with headings the model does not see.
+fn check_label_camera(dataset: &Path, seen: &CameraInfo) -> anyhow::Result<()> {
+    let info: serde_json::Value = read_json(&dataset.join("dataset.json"))?;
+    let Some(label) = info.get("model_camera").filter(|c| !c.is_null()) else {
+        return Ok(());
+    };
+    let k: Vec<f64> = serde_json::from_value(label["k"].clone()).unwrap_or_default();
+    let same = label["width"] == seen.width
+        && label["height"] == seen.height
+        && k.len() == 9
+        && k.iter().zip(&seen.k).all(|(a, b)| (a - b).abs() < 1e-6);
+    if !same {
+        bail!(
+            "{}: the labels were made for a {}×{} model input but the features' camera is {}×{} (K {:?}): label with the same --vfm-width/--vfm-height/--vfm-fit as the features",
+            dataset.display(),
+            label["width"],
+            label["height"],
+            seen.width,
+            seen.height,
+            seen.k
+        );
+    }
+    Ok(())
 }
 
 fn png_as_image(

@@ -17,8 +17,8 @@ use crate::progress::bar;
 pub struct Fit {
     #[arg(long)]
     satellite: PathBuf,
-    /// The folder of `register` and `features` (registered.npy, features.npy); the prior is written there too:
-    /// traversability.npy/.png, variance.npy/.png, prior.json
+    /// The folder of `register` and `features` (registered.npy, lethal.npy, features.npy); the prior is written
+    /// there too: traversability.npy/.png, variance.npy/.png, lethal_probability.npy/.png, prior.json
     #[arg(long)]
     dir: PathBuf,
     /// A DEM (GeoTIFF or ESRI ASCII; geographic, or the simulator's local-ENU product) whose steep cells
@@ -49,6 +49,18 @@ impl Fit {
         let path = self.dir.join("registered.npy");
         let registered = Layer::read_npy(&path)
             .with_context(|| format!("{} (run `farsight prior register` first)", path.display()))?;
+        // Written by `farsight prior register` since lethal evidence is kept apart; older folders lack it.
+        let evidence_path = self.dir.join("lethal.npy");
+        let evidence = evidence_path
+            .exists()
+            .then(|| Layer::read_npy(&evidence_path))
+            .transpose()?;
+        if evidence.is_none() {
+            eprintln!(
+                "{}: none, so no lethal classifier (re-run `farsight prior register`)",
+                evidence_path.display()
+            );
+        }
         let lethal = match &self.dem {
             None => None,
             Some(dem_path) => {
@@ -80,6 +92,7 @@ impl Fit {
             &features,
             dim,
             &registered,
+            evidence.as_ref(),
             lethal.as_deref(),
             &params,
             &mut |done, _| progress.set_position(done as u64),
@@ -98,6 +111,14 @@ impl Fit {
             &self.dir.join("traversability_over_satellite.png"),
             &overlay(&satellite.rgb, &prior.traversability),
         )?;
+        if let Some(p) = &prior.lethal_probability {
+            p.write_npy(&self.dir.join("lethal_probability.npy"))?;
+            write_png(&self.dir.join("lethal_probability.png"), &p.grey_image(1.0))?;
+            eprintln!(
+                "lethal classifier: {} pixels with P(lethal) > 0.5",
+                p.data.iter().filter(|&&v| v > 0.5).count()
+            );
+        }
         let max_var = prior.variance.data.iter().copied().fold(0.0f32, f32::max);
         write_png(
             &self.dir.join("variance.png"),
@@ -114,6 +135,7 @@ impl Fit {
             "signal_variance": prior.kernel.signal_variance(),
             "noise_variance": prior.kernel.noise_variance(),
             "log_marginal_likelihood": prior.log_marginal_likelihood,
+            "lethal_classifier": prior.lethal_probability.is_some(),
             "seconds": seconds,
         });
         let path = self.dir.join("prior.json");

@@ -31,7 +31,8 @@ pub struct LabelCommand {
     /// Cell size of the planning crop [m]
     #[arg(long, default_value_t = 1.0)]
     cell: f64,
-    #[arg(long, default_value_t = 64)]
+    /// Goals on the circle, at fixed angles from the vehicle's heading
+    #[arg(long, default_value_t = 256)]
     goals: usize,
     /// K heading bins over [heading-min, heading-max) in base_link, as affordance_head's parameters
     #[arg(long, default_value_t = 128)]
@@ -50,6 +51,14 @@ pub struct LabelCommand {
     /// Frontiers nearer than this [m] say nothing about a heading
     #[arg(long, default_value_t = 5.0)]
     min_distance: f64,
+    /// The VFM's input size [px] and fit (radio_features' input_width, input_height, fit, as the graph runs
+    /// it): the labels cover the part of the image the model sees
+    #[arg(long, default_value_t = 224)]
+    vfm_width: u32,
+    #[arg(long, default_value_t = 126)]
+    vfm_height: u32,
+    #[arg(long, default_value = "crop")]
+    vfm_fit: farsight_vision::Fit,
     /// Label one image in this many
     #[arg(long, default_value_t = 1)]
     every: usize,
@@ -78,6 +87,9 @@ impl LabelCommand {
                 self.radius,
                 self.cell
             );
+        }
+        if self.vfm_width == 0 || self.vfm_height == 0 {
+            bail!("--vfm-width and --vfm-height must be at least 1 px");
         }
         if self.bins == 0 || self.every == 0 || self.preview_every == 0 || self.goals == 0 {
             bail!("--bins, --goals, --every and --preview-every must be at least 1");
@@ -130,6 +142,8 @@ impl LabelCommand {
             mount: Mount::from_rpy(self.camera_roll, self.camera_pitch, self.camera_yaw),
             mount_rpy: [self.camera_roll, self.camera_pitch, self.camera_yaw],
             min_distance_m: self.min_distance,
+            model_input: [self.vfm_width, self.vfm_height],
+            fit: self.vfm_fit,
             every: self.every,
             preview_every: self.preview_every,
         };

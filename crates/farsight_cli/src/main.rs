@@ -1,6 +1,7 @@
 //! `farsight`: one binary for the project's tools. Each subcommand is a module that parses its own arguments
 //! and makes a thin call into the library that does the work, so the tools stay testable without this binary.
 
+mod compare_labels;
 mod eval;
 mod features;
 mod fit;
@@ -37,6 +38,7 @@ enum Command {
     Features(features::FeaturesCommand),
     Train(train::TrainCommand),
     Eval(eval::EvalCommand),
+    CompareLabels(compare_labels::CompareLabelsCommand),
 }
 
 fn main() -> ExitCode {
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Features(command) => command.run(),
         Command::Train(command) => command.run(),
         Command::Eval(command) => command.run(),
+        Command::CompareLabels(command) => command.run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

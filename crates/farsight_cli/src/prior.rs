@@ -1,5 +1,6 @@
 //! `farsight prior register|features|fit`: the global traversability prior, one step per subcommand, each
-//! writing `.npy` arrays and PNGs into one output folder that the next step reads.
+//! writing `.npy` arrays and PNGs into one output folder that the next step reads; `farsight prior quality`
+//! scores a prior against a true map (evaluation only).
 
 use std::path::{Path, PathBuf};
 
@@ -25,6 +26,40 @@ enum Step {
     Register(Register),
     Features(Features),
     Fit(crate::fit::Fit),
+    Quality(Quality),
+}
+
+/// Score a fitted prior against the true traversability (evaluation only): lethal AUROC, passable Spearman ρ
+#[derive(Debug, Args)]
+struct Quality {
+    /// The folder `farsight prior fit` wrote (traversability.npy); quality.json is written there
+    #[arg(long)]
+    dir: PathBuf,
+    /// The true traversability on the same pixels (`farsight record` writes truth/traversability.npy)
+    #[arg(long)]
+    truth: PathBuf,
+}
+
+impl Quality {
+    fn run(self) -> anyhow::Result<()> {
+        let prior = Layer::read_npy(&self.dir.join("traversability.npy"))?;
+        let truth = Layer::read_npy(&self.truth)?;
+        if (prior.width, prior.height) != (truth.width, truth.height) {
+            bail!(
+                "the prior is {}×{} px but the truth {}×{}",
+                prior.width,
+                prior.height,
+                truth.width,
+                truth.height
+            );
+        }
+        let quality = farsight_eval::prior_quality::prior_quality(&prior.data, &truth.data)?;
+        let text = serde_json::to_string_pretty(&quality)?;
+        let path = self.dir.join("quality.json");
+        std::fs::write(&path, &text).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("{text}");
+        Ok(())
+    }
 }
 
 /// Register the salon_costmap output of drive logs into the satellite image by GPS
@@ -42,7 +77,9 @@ struct Register {
     gps_topic: String,
     #[arg(long, default_value = "/salon/costmap")]
     costmap_topic: String,
-    /// Output folder: registered.npy (traversability, NaN unvisited), registered.png, observations.npy
+    /// Output folder: registered.npy (traversability of the passable observations, NaN where none),
+    /// lethal.npy (1 where any observation was lethal, 0 observed and never, NaN unvisited), registered.png,
+    /// observations.npy
     #[arg(short, long)]
     out: PathBuf,
 }
@@ -79,6 +116,7 @@ impl PriorCommand {
             Step::Register(r) => r.run(),
             Step::Features(f) => f.run(),
             Step::Fit(f) => f.run(),
+            Step::Quality(q) => q.run(),
         }
     }
 }
@@ -148,6 +186,12 @@ impl Register {
             registration.counts().iter().map(|&n| n as f32).collect(),
         )?;
         counts.write_npy(&self.out.join("observations.npy"))?;
+        let lethal = Layer::new(w, h, registration.lethal())?;
+        lethal.write_npy(&self.out.join("lethal.npy"))?;
+        eprintln!(
+            "{} pixels with lethal evidence (a LiDAR step under them)",
+            lethal.data.iter().filter(|&&l| l == 1.0).count()
+        );
         write_png(
             &self.out.join("registered.png"),
             &overlay(&satellite.rgb, &traversability),

@@ -75,10 +75,11 @@ pub struct RecordCommand {
 /// The camera on the vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CameraChoice {
-    /// TartanDrive 2.0's camera binned to 512×272 (47° across) at the Viking's roll cage, 1.6 m up
+    /// TartanDrive 2.0's camera binned to 512×272 (fx 238.8: 94° across) at the Viking's roll cage, 1.6 m up
     Viking,
-    /// Another vehicle's: 512×272 with a 98° field of view, 2.0 m up, pitched 11° down (an OOD camera)
-    Wide,
+    /// Another vehicle's (an OOD camera): a narrow lens like ORFD's, 512×288 with a 47° field of view (fx
+    /// 594), 2.0 m up, pitched 8° down
+    Narrow,
 }
 
 impl CameraChoice {
@@ -88,16 +89,16 @@ impl CameraChoice {
                 intrinsics: Intrinsics::tartan_drive().downscaled(2),
                 ..Camera::default()
             },
-            Self::Wide => Camera {
+            Self::Narrow => Camera {
                 intrinsics: Intrinsics {
                     width: 512,
-                    height: 272,
-                    fx: 220.0,
-                    fy: 220.0,
+                    height: 288,
+                    fx: 594.0,
+                    fy: 594.0,
                     cx: 255.5,
-                    cy: 135.5,
+                    cy: 143.5,
                 },
-                mount: Pose::new(1.2, 0.0, 2.0, 0.0, 0.2, 0.0),
+                mount: Pose::new(1.2, 0.0, 2.0, 0.0, 0.14, 0.0),
                 ..Camera::default()
             },
         }

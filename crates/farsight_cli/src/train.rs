@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use farsight_heading::{HeadingTable, Mount};
 use farsight_sensors::{Camera, Pose};
-use farsight_train::{Method, Progress, Samples, TrainParams, loss_curve_png, train};
+use farsight_train::{Losses, Method, Progress, Samples, TrainParams, loss_curve_png, train};
 use nalgebra::Point3;
 use serde::Deserialize;
 
@@ -30,6 +30,7 @@ pub struct TrainCommand {
     learning_rate: f64,
     #[arg(long, default_value_t = 1e-4)]
     weight_decay: f32,
+    /// Share of the samples held out for validation: whole drives (bags) adding up to about that many
     #[arg(long, default_value_t = 0.1)]
     validation_fraction: f32,
     #[arg(long, default_value_t = 0)]
@@ -37,6 +38,15 @@ pub struct TrainCommand {
     /// Half the vehicle's width [m]: how wide the demonstrated path is drawn into LRN's image targets
     #[arg(long, default_value_t = 0.8)]
     lrn_half_width: f64,
+    /// λ_reg of eq. 9 (ours): the weight of Σ|A_k|
+    #[arg(long, default_value_t = 1e-6)]
+    lambda_reg: f32,
+    /// σ [bins] of DOS's Gaussian target around the demonstrated bin
+    #[arg(long, default_value_t = 3.0)]
+    dos_sigma_bins: f32,
+    /// Bins either side of the demonstrated one that DOS's ranking loss leaves out
+    #[arg(long, default_value_t = 3)]
+    dos_exclude_bins: usize,
     /// Output folder: decoder.onnx, loss_curve.png, history.json, checkpoints/
     #[arg(short, long)]
     out: PathBuf,
@@ -46,7 +56,7 @@ pub struct TrainCommand {
 enum MethodChoice {
     /// Frontier labels from the satellite prior, EMD in heading space (eq. 9)
     Ours,
-    /// Demonstration only: MSE and a ranking loss on the demonstrated heading
+    /// Demonstration only: MSE to a Gaussian around the demonstrated heading and a ranking loss
     Dos,
     /// LRN-style: the demonstrated future path projected into the image, BCE in image space
     Lrn,
@@ -55,6 +65,7 @@ enum MethodChoice {
 #[derive(Debug, Deserialize)]
 struct Row {
     row: usize,
+    bag: PathBuf,
     demonstrated_heading: Option<f64>,
     #[serde(default)]
     future_base_link: Vec<[f64; 2]>,
@@ -71,11 +82,20 @@ struct Geometry {
 
 impl TrainCommand {
     pub fn run(self) -> anyhow::Result<()> {
-        let method = match self.method {
+        let mut method = match self.method {
             MethodChoice::Ours => Method::OURS,
             MethodChoice::Dos => Method::DOS,
             MethodChoice::Lrn => Method::LRN,
         };
+        match &mut method {
+            Method::Ours { lambda_reg } => *lambda_reg = self.lambda_reg,
+            Method::Dos {
+                sigma_bins,
+                exclude_bins,
+                ..
+            } => (*sigma_bins, *exclude_bins) = (self.dos_sigma_bins, self.dos_exclude_bins),
+            Method::Lrn { .. } => {}
+        }
         let mut samples = Samples::default();
         let mut geometry: Option<Geometry> = None;
         let mut image_targets = Vec::new();
@@ -130,6 +150,7 @@ impl TrainCommand {
             let projector = Projector::new(g);
             for row in &rows {
                 let visible = |b: usize| labels[[row.row, 0, b]].is_finite();
+                samples.drive.push(row.bag.display().to_string());
                 samples.demonstrated_bin.push(
                     row.demonstrated_heading
                         .and_then(|h| bins.bin_of(h))
@@ -192,11 +213,11 @@ impl TrainCommand {
                     // Without a terminal the bar is hidden: one line per epoch for the log instead.
                     if progress.is_hidden() {
                         eprintln!(
-                            "{} epoch {}: train {:.4e}, validation {}, {:.0} s",
+                            "{} epoch {}: train {}, validation {}, {:.0} s",
                             method.name(),
                             e.epoch,
-                            e.train,
-                            e.validation.map_or("-".into(), |v| format!("{v:.4e}")),
+                            losses(&e.train),
+                            e.validation.as_ref().map_or("-".into(), losses),
                             e.seconds
                         );
                     }
@@ -204,6 +225,13 @@ impl TrainCommand {
             },
         )?;
         progress.finish_and_clear();
+        match &trained.validation_drives {
+            Some(drives) => eprintln!("validation drives: {}", drives.join(", ")),
+            None if self.validation_fraction > 0.0 => eprintln!(
+                "warning: one drive only: validation is a random share of its frames, near-copies of the training frames"
+            ),
+            None => {}
+        }
         let onnx = self.out.join("decoder.onnx");
         std::fs::write(&onnx, trained.decoder.to_onnx())
             .with_context(|| format!("cannot write {}", onnx.display()))?;
@@ -218,6 +246,7 @@ impl TrainCommand {
                 "method": method.describe(),
                 "samples": samples.n,
                 "skipped": trained.skipped,
+                "validation_drives": trained.validation_drives,
                 "history": trained.history,
             }))?,
         )?;
@@ -230,6 +259,14 @@ impl TrainCommand {
         );
         Ok(())
     }
+}
+
+/// "total (part value, ...)", e.g. `3.1e-4 (emd 2.4e-4, regulariser 7.0e-5)`.
+fn losses(l: &Losses) -> String {
+    let parts: Vec<String> = (l.parts.iter())
+        .map(|(name, v)| format!("{name} {v:.4e}"))
+        .collect();
+    format!("{:.4e} ({})", l.total, parts.join(", "))
 }
 
 /// The heatmap's camera (the model input's intrinsics at 4× the feature grid) and affordance_head's table.

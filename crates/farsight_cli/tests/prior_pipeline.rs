@@ -270,10 +270,11 @@ fn register_features_fit_and_label_a_simulated_drive() {
     assert_eq!(labels.dim(), (16, 3, 128));
     for (row, line) in lines.iter().enumerate() {
         assert!(dataset.join(line["image"].as_str().unwrap()).exists());
-        // The camera sees ±45°: bins outside are NaN, inside finite, and some path gives a frontier.
+        // The camera sees ±45°, the model its 16:9 centre crop (228 of 256 columns): ±41.6°, 59 of the
+        // 1.4° bins. Bins outside are NaN, inside finite, and some path gives a frontier.
         let a = labels.slice(ndarray::s![row, 0, ..]);
         let seen = a.iter().filter(|v| v.is_finite()).count();
-        assert!((62..=66).contains(&seen), "{seen} bins in view");
+        assert!((58..=61).contains(&seen), "{seen} bins in view");
         assert!(
             labels
                 .slice(ndarray::s![row, 1, ..])

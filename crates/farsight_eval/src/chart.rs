@@ -1,6 +1,6 @@
 //! A bar chart of one metric of a [`Table`]: a group of bars per split, one colour per method, the value above
 //! each bar, split names below and a legend of methods, lettered with a built-in 3×5 pixel font (upper case,
-//! digits and a little punctuation; enough for metric, method and split names).
+//! digits, ± and a little punctuation; enough for metric, method and split names).
 
 use image::{Rgb, RgbImage};
 
@@ -41,13 +41,11 @@ impl Table {
         let Some(first) = rows.first() else {
             return Err(TableError::NoSuchMetric(metric.to_owned()));
         };
-        let title = format!(
-            "{metric} ({} is better)",
-            match first.better {
-                Better::Higher => "higher",
-                Better::Lower => "lower",
-            }
-        );
+        let title = match first.better {
+            Better::Higher => format!("{metric} (higher is better)"),
+            Better::Lower => format!("{metric} (lower is better)"),
+            Better::Neither => metric.to_owned(),
+        };
         let methods = self.methods.len() as u32;
         let bars_width = methods * BAR_WIDTH + methods.saturating_sub(1) * BAR_GAP;
         // Wide enough for the longest split name too, so that names never run into each other.
@@ -189,6 +187,10 @@ fn glyph(c: char) -> [u8; 5] {
         '%' => [0b101, 0b001, 0b010, 0b100, 0b101],
         '(' => [0b001, 0b010, 0b010, 0b010, 0b001],
         ')' => [0b100, 0b010, 0b010, 0b010, 0b100],
+        '[' => [0b011, 0b010, 0b010, 0b010, 0b011],
+        ']' => [0b110, 0b010, 0b010, 0b010, 0b110],
+        '>' => [0b100, 0b010, 0b001, 0b010, 0b100],
+        '±' => [0b010, 0b111, 0b010, 0, 0b111],
         _ => [0b111, 0b001, 0b011, 0, 0b010],
     }
 }

@@ -149,9 +149,17 @@ impl Confusion {
             2 * self.true_positives + self.false_positives + self.false_negatives,
         )
     }
+
+    /// (TP + FN) / all: the share of positive labels, the precision and AUPRC of a guess; 0 when empty.
+    pub fn base_rate(&self) -> f64 {
+        ratio(
+            self.true_positives + self.false_negatives,
+            self.true_positives + self.false_positives + self.false_negatives + self.true_negatives,
+        )
+    }
 }
 
-fn ratio(numerator: u64, denominator: u64) -> f64 {
+pub(crate) fn ratio(numerator: u64, denominator: u64) -> f64 {
     if denominator == 0 {
         0.0
     } else {
@@ -231,5 +239,7 @@ mod tests {
         assert_eq!(total.precision(), 3.0 / 4.0);
         assert_eq!(total.recall(), 3.0 / 4.0);
         assert_eq!(total.f1(), 3.0 / 4.0);
+        assert_eq!(total.base_rate(), 4.0 / 5.0);
+        assert_eq!(Confusion::default().base_rate(), 0.0);
     }
 }

@@ -6,13 +6,17 @@
 pub enum Better {
     Higher,
     Lower,
+    /// A reference, not a score (such as a base rate): no arrow, nothing bold.
+    Neither,
 }
 
 impl Better {
-    pub(crate) fn arrow(self) -> char {
+    /// The arrow after the metric's name ("" for [`Better::Neither`]).
+    pub(crate) fn arrow(self) -> &'static str {
         match self {
-            Self::Higher => '↑',
-            Self::Lower => '↓',
+            Self::Higher => " ↑",
+            Self::Lower => " ↓",
+            Self::Neither => "",
         }
     }
 }
@@ -82,7 +86,8 @@ impl Table {
     }
 
     /// The table in Markdown: values to 2 decimals, "--" where missing, the best printed value of each row in
-    /// bold (all of them on a tie; NaN is never best), the group named on its first row only.
+    /// bold (all of them on a tie; NaN is never best; none of a [`Better::Neither`] row), the group named on its
+    /// first row only.
     pub fn to_markdown(&self) -> String {
         let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
         let mut header = vec![escape(&self.group_header), "Metric".to_owned()];
@@ -100,7 +105,7 @@ impl Table {
             };
             let mut cells = vec![
                 group,
-                format!("{} {}", escape(&row.metric), row.better.arrow()),
+                format!("{}{}", escape(&row.metric), row.better.arrow()),
             ];
             // Compared as printed, so that values which print alike are bold alike.
             let printed: Vec<Option<String>> = row
@@ -115,8 +120,9 @@ impl Table {
                 .filter_map(shown)
                 .reduce(|a, b| match row.better {
                     Better::Higher => a.max(b),
-                    Better::Lower => a.min(b),
-                });
+                    Better::Lower | Better::Neither => a.min(b),
+                })
+                .filter(|_| row.better != Better::Neither);
             cells.extend(printed.iter().map(|p| match p {
                 None => "--".to_owned(),
                 Some(s) if shown(s).is_some() && shown(s) == best => format!("**{s}**"),
@@ -209,6 +215,14 @@ mod tests {
             table
                 .to_markdown()
                 .ends_with("| x\\|y | AUROC ↑ | **0.69** | **0.69** | NaN |\n")
+        );
+        table
+            .push("x|y", "Base rate", Better::Neither, &[Some(0.1); 3])
+            .unwrap();
+        assert!(
+            table
+                .to_markdown()
+                .ends_with("| Base rate | 0.10 | 0.10 | 0.10 |\n")
         );
         assert_eq!(
             table.push("x", "F1", Better::Higher, &[None]).map(|_| ()),

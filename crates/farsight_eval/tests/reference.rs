@@ -1,8 +1,9 @@
 //! farsight_eval against scikit-learn and a brute-force NumPy MHD (tests/peers/metrics_reference.py), on seeded
-//! random arrays (continuous scores and scores with many ties) and hand cases. The largest differences are
-//! printed (`cargo test -p farsight_eval -- --nocapture`).
+//! random arrays (continuous scores and scores with many ties) and hand cases, and the heading bins of many
+//! samples pooled after scaling each to its largest score. The largest differences are printed
+//! (`cargo test -p farsight_eval -- --nocapture`).
 
-use farsight_eval::{Confusion, average_precision, modified_hausdorff, roc_auc};
+use farsight_eval::{Confusion, MethodTally, average_precision, modified_hausdorff, roc_auc};
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use serde_json::{Value, json};
@@ -223,4 +224,80 @@ fn mhd_equals_brute_force_numpy() {
         ));
     }
     println!("largest difference from the NumPy MHD: {worst:.1e}");
+}
+
+/// Heading bins of samples with their own scales (eight decades, one sample all zero), fields of view and unknown
+/// bins, pooled by [`MethodTally`]: its pooled arrays are each sample's valid scores over their largest, and AP,
+/// AUROC and the cut's precision, recall and F1 on them are scikit-learn's.
+#[test]
+fn bins_pooled_per_sample_scaled_equal_scikit_learn() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (bins, threshold) = (128, 0.5);
+    let mut tally = MethodTally::default();
+    let (mut expected_scores, mut expected_truth) = (Vec::new(), Vec::new());
+    for sample in 0..60 {
+        let scale = 10f32.powf(rng.random::<f32>() * 8.0 - 4.0);
+        let first = rng.random_range(0..40);
+        let visible: Vec<bool> = (0..bins)
+            .map(|b| (first..first + 70).contains(&b))
+            .collect();
+        let frontier: Vec<bool> = (0..bins).map(|_| rng.random::<f64>() < 0.05).collect();
+        let scores: Vec<f32> = (0..bins)
+            .map(|b| match rng.random_range(0..20) {
+                0 => f32::NAN,
+                _ if sample == 0 => 0.0,
+                // Leaning towards the frontiers, in ten levels: ties within and across samples.
+                _ => {
+                    let s = 0.7 * rng.random::<f32>() + if frontier[b] { 0.3 } else { 0.0 };
+                    scale * (s * 10.0).round() / 10.0
+                }
+            })
+            .collect();
+        tally
+            .add_headings(&scores, &visible, &frontier, threshold, 2)
+            .unwrap();
+        let valid: Vec<usize> = (0..bins)
+            .filter(|&b| visible[b] && scores[b].is_finite())
+            .collect();
+        let top = valid
+            .iter()
+            .map(|&b| f64::from(scores[b]))
+            .fold(0.0, f64::max);
+        for &b in &valid {
+            let s = f64::from(scores[b]);
+            expected_scores.push(if top > 0.0 { s / top } else { 0.0 });
+            expected_truth.push(frontier[b]);
+        }
+    }
+    assert_eq!(tally.bins.scores, expected_scores);
+    assert_eq!(tally.bins.truth, expected_truth);
+    let pred: Vec<bool> = expected_scores.iter().map(|&s| s >= threshold).collect();
+    let request = json!({
+        "classification": [{"scores": expected_scores, "truth": expected_truth, "pred": pred}],
+    });
+    let theirs = &peer(&request)["classification"][0];
+    let ap = compare(
+        "pooled AP",
+        average_precision(&tally.bins.scores, &tally.bins.truth),
+        &theirs["average_precision"],
+    );
+    compare(
+        "pooled AUROC",
+        roc_auc(&tally.bins.scores, &tally.bins.truth),
+        &theirs["roc_auc"],
+    );
+    let c = tally.bins.confusion;
+    for (name, value) in [
+        ("precision", c.precision()),
+        ("recall", c.recall()),
+        ("f1", c.f1()),
+    ] {
+        compare(name, Ok::<_, ()>(value), &theirs[name]);
+    }
+    println!(
+        "pooled bins: {} of {} positive, AP {:.3} (difference from scikit-learn {ap:.1e})",
+        c.true_positives + c.false_negatives,
+        expected_truth.len(),
+        average_precision(&tally.bins.scores, &tally.bins.truth).unwrap()
+    );
 }

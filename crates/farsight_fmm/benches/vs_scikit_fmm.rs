@@ -124,7 +124,7 @@ fn main() {
     let source = Point { x: 300.0, y: 300.0 };
     let (sample, (goals, traced)) = best_of(10, || {
         let field = travel_time_from_point(&crop, &speed, source).unwrap();
-        let goals = field.circle_goals(source, 300.0, 64);
+        let goals = field.circle_goals(source, 300.0, 64, 0.0);
         let traced = goals
             .iter()
             .filter(|g| field.trace(g.point).is_ok())

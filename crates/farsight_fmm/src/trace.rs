@@ -84,9 +84,10 @@ impl TravelTime {
         Err(FmmError::NoDescent { x, y, steps })
     }
 
-    /// `count` goals at headings 2πk/count, `radius` metres from `center`: rays longer than the grid end on its
-    /// edge; goals in impassable or unreached cells are left out. Empty if `center` is outside the grid.
-    pub fn circle_goals(&self, center: Point, radius: f64, count: usize) -> Vec<Goal> {
+    /// `count` goals at headings `first` + 2πk/count (radians from the grid's x axis towards its y axis),
+    /// `radius` metres from `center`: rays longer than the grid end on its edge; goals in impassable or
+    /// unreached cells are left out. Empty if `center` is outside the grid.
+    pub fn circle_goals(&self, center: Point, radius: f64, count: usize, first: f64) -> Vec<Goal> {
         if !self.grid.contains(center) {
             return Vec::new();
         }
@@ -104,7 +105,7 @@ impl TravelTime {
         let dx = self.grid.cell_size;
         (0..count)
             .filter_map(|k| {
-                let heading = TAU * k as f64 / count as f64;
+                let heading = first + TAU * k as f64 / count as f64;
                 let (sin, cos) = heading.sin_cos();
                 let reach = radius
                     .min(exit(center.x, cos, x_max))

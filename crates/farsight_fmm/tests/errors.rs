@@ -133,7 +133,11 @@ fn goals_outside_unreachable_or_impassable() {
     );
     assert!(field.trace(point(10.0, 9.0)).is_ok());
     // Goals behind the wall are left out, and a centre outside the grid gives none.
-    let goals = field.circle_goals(point(4.0, 4.0), 10.0, 8);
+    let goals = field.circle_goals(point(4.0, 4.0), 10.0, 8, 0.0);
     assert!(!goals.is_empty() && goals.iter().all(|g| g.point.x < 11.5));
-    assert!(field.circle_goals(point(-1.0, 4.0), 10.0, 8).is_empty());
+    assert!(
+        field
+            .circle_goals(point(-1.0, 4.0), 10.0, 8, 0.0)
+            .is_empty()
+    );
 }

@@ -74,7 +74,7 @@ fn constant_speed_paths_are_straight_radii() {
     let source = Point { x: 100.3, y: 99.8 };
     let field = travel_time_from_point(&grid, &vec![1.0; grid.cells()], source).unwrap();
     let radius = 80.0;
-    let goals = field.circle_goals(source, radius, 64);
+    let goals = field.circle_goals(source, radius, 64, 0.0);
     assert_eq!(goals.len(), 64, "the circle lies inside the grid");
     let (mut worst_off, mut worst_length): (f64, f64) = (0.0, 0.0);
     for goal in goals {
@@ -144,4 +144,24 @@ fn path_around_a_wall_takes_the_gap_and_the_shortest_way() {
         error.abs() < 0.03,
         "path length off the geodesic by {error}"
     );
+}
+
+/// The first goal lies at the given heading and the rest follow counter-clockwise (towards +y) at 2π/count.
+#[test]
+fn circle_goals_start_at_the_given_heading() {
+    let grid = Grid::new(101, 101, 1.0).unwrap();
+    let source = Point { x: 50.0, y: 50.0 };
+    let field = travel_time_from_point(&grid, &vec![1.0; grid.cells()], source).unwrap();
+    let first = 0.3;
+    let goals = field.circle_goals(source, 40.0, 8, first);
+    assert_eq!(goals.len(), 8);
+    for (k, goal) in goals.iter().enumerate() {
+        let heading = (goal.point.y - source.y).atan2(goal.point.x - source.x);
+        let expected = first + std::f64::consts::TAU * k as f64 / 8.0;
+        let off = (heading - expected).rem_euclid(std::f64::consts::TAU);
+        assert!(
+            off.min(std::f64::consts::TAU - off) < 0.03,
+            "goal {k} at {heading} rad, expected {expected}"
+        );
+    }
 }

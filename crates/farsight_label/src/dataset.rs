@@ -17,7 +17,7 @@ use farsight_heading::{HeadingBins, HeadingTable, Intrinsics, Mount};
 use farsight_msgs::sensor_msgs::msg::{CameraInfo, Image};
 use farsight_prior::registration::{Alignment, LogTopics, nanoseconds, read_track};
 use farsight_satellite::Georef;
-use farsight_vision::Frame;
+use farsight_vision::{Fit, Frame, Placement};
 use image::RgbImage;
 
 use crate::frontier::FrontierRule;
@@ -53,6 +53,10 @@ pub struct DatasetParams {
     pub mount: Mount,
     pub mount_rpy: [f64; 3],
     pub min_distance_m: f64,
+    /// The VFM's input [width, height] and how the image is fitted to it (radio_features' `input_width`,
+    /// `input_height`, `fit`): the labels' field of view is the part of the image the model sees.
+    pub model_input: [u32; 2],
+    pub fit: Fit,
     /// Label one image in this many.
     pub every: usize,
     pub preview_every: usize,
@@ -121,6 +125,7 @@ pub fn write_dataset(
     let total: u64 = readers.iter().map(|r| count_of(r, &topics.image)).sum();
     let (mut done, mut rows) = (0u64, Vec::<f32>::new());
     let mut summary = DatasetSummary::default();
+    let mut model_camera: Option<CameraInfo> = None;
     for (bag, reader) in bags.iter().zip(&readers) {
         let (track, fixes) = read_track(reader, &topics.log)?;
         let alignment = Alignment::fit(&track, &fixes)?;
@@ -138,7 +143,12 @@ pub fn write_dataset(
             let msg = msg?;
             if msg.topic.name == topics.camera_info {
                 if rule.is_none() {
-                    rule = Some(frontier_rule(&msg.decode::<CameraInfo>()?, params, bag)?);
+                    let info = msg.decode::<CameraInfo>()?;
+                    let seen =
+                        Placement::new([info.width, info.height], params.model_input, params.fit)
+                            .camera_info(&info);
+                    rule = Some(frontier_rule(&seen, params, bag)?);
+                    model_camera.get_or_insert(seen);
                 }
                 continue;
             }
@@ -237,6 +247,9 @@ pub fn write_dataset(
         "goals": params.goals,
         "min_distance_m": params.min_distance_m,
         "camera_mount_rpy": params.mount_rpy,
+        "model_camera": model_camera.map(|c| serde_json::json!({
+            "width": c.width, "height": c.height, "k": c.k,
+        })),
         "labels": ["affordance A*_k", "frontier P_k", "traversability C*_k"],
         "bags": bags,
     });
@@ -249,7 +262,7 @@ pub fn write_dataset(
     Ok(summary)
 }
 
-/// The headings the camera sees, from its CameraInfo and mount.
+/// The headings the model sees, from the CameraInfo of its input and the mount.
 fn frontier_rule(
     info: &CameraInfo,
     params: &DatasetParams,

@@ -147,7 +147,9 @@ pub fn label_pose(
     let times = travel_time_from_point(&grid, &speed, source)?;
     let mut paths = Vec::new();
     let mut frontiers = Vec::new();
-    for goal in times.circle_goals(source, params.radius_m, params.goals) {
+    // Goals at fixed angles from the vehicle's heading (the grid's y runs south, so the heading is −yaw
+    // there): which bin a straight path lands in must not depend on the yaw modulo the goals' spacing.
+    for goal in times.circle_goals(source, params.radius_m, params.goals, -yaw) {
         // Goals the vehicle cannot reach have no path, which is itself a label (no frontier that way).
         let Ok(path) = times.trace(goal.point) else {
             continue;

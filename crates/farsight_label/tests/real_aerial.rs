@@ -133,6 +133,7 @@ fn the_prior_rates_the_road_above_forest_and_fields_and_fmm_keeps_to_the_road() 
         features.dim,
         &registered,
         None,
+        None,
         &params,
         &mut |_, _| {},
     )

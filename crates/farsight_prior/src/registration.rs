@@ -4,7 +4,7 @@
 //! the Earth by the rigid 2-D transform that best maps the odometry positions onto the GPS positions (least
 //! squares over every fix); each costmap cell then goes odom → local ENU → WGS84 → satellite pixel. Satellite
 //! pixels are pulled from the costmap (not costmap cells pushed into pixels), so no pixel is skipped whichever
-//! grid is finer; overlapping observations are averaged.
+//! grid is finer; overlapping passable observations are averaged, lethal ones are kept apart.
 
 use std::path::Path;
 
@@ -290,13 +290,16 @@ fn apply(a: &[[f64; 2]; 2], p: [f64; 2]) -> [f64; 2] {
     ]
 }
 
-/// Costmaps merged into a satellite pixel grid: the mean cost of every observation of each pixel.
+/// Costmaps merged into a satellite pixel grid. Lethal observations (cost 1: a LiDAR step) are counted
+/// apart from passable ones, so that a lethal cell seen among passable observations is not averaged away.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Registration {
     pub width: usize,
     pub height: usize,
+    /// Sum of the passable observations' costs.
     sum: Vec<f64>,
     count: Vec<u32>,
+    lethal: Vec<u32>,
 }
 
 impl Registration {
@@ -306,6 +309,7 @@ impl Registration {
             height,
             sum: vec![0.0; width * height],
             count: vec![0; width * height],
+            lethal: vec![0; width * height],
         }
     }
 
@@ -366,7 +370,11 @@ impl Registration {
                     continue;
                 }
                 let i = row * self.width + col;
-                self.sum[i] += f64::from(cost);
+                if cost >= 1.0 {
+                    self.lethal[i] += 1;
+                } else {
+                    self.sum[i] += f64::from(cost);
+                }
                 self.count[i] += 1;
                 labelled += 1;
             }
@@ -379,17 +387,30 @@ impl Registration {
         &self.count
     }
 
-    /// Mean cost per pixel in [0,1] (1 lethal); NaN where never observed.
+    /// Mean cost of the passable observations per pixel, in [0,1); NaN where none was passable.
     pub fn cost(&self) -> Vec<f32> {
-        self.sum
-            .iter()
-            .zip(&self.count)
-            .map(|(&s, &n)| {
-                if n == 0 {
+        (0..self.sum.len())
+            .map(|i| {
+                let passable = self.count[i] - self.lethal[i];
+                if passable == 0 {
                     f32::NAN
                 } else {
-                    (s / f64::from(n)) as f32
+                    (self.sum[i] / f64::from(passable)) as f32
                 }
+            })
+            .collect()
+    }
+
+    /// Per pixel 1 where any observation was lethal, 0 where observed and never lethal, NaN where never
+    /// observed: the lethal evidence the prior learns apart from the cost.
+    pub fn lethal(&self) -> Vec<f32> {
+        self.count
+            .iter()
+            .zip(&self.lethal)
+            .map(|(&n, &l)| match (n, l) {
+                (0, _) => f32::NAN,
+                (_, 0) => 0.0,
+                _ => 1.0,
             })
             .collect()
     }

@@ -363,3 +363,44 @@ fn track_span(track: &Track) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+/// A lethal cell (a LiDAR step) seen once among nine passable observations stays lethal evidence, and the
+/// passable mean leaves it out (averaging would have made it cost 0.28, passable).
+#[test]
+fn lethal_observations_are_kept_apart_from_the_mean() {
+    let mut registration = Registration::new(4, 4);
+    let map = |cost_of_cell_0: f32| CostMap {
+        header: header(0.0, "odom"),
+        info: MapMetaData {
+            map_load_time: stamp(0.0),
+            resolution: 1.0,
+            width: 2,
+            height: 1,
+            origin: Pose {
+                position: Point {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                orientation: Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w: 1.0,
+                },
+            },
+        },
+        cost: vec![cost_of_cell_0, 0.2],
+    };
+    // odom (x, y) in metres = pixel (col, row).
+    for k in 0..10 {
+        let cost = if k == 4 { 1.0 } else { 0.2 };
+        registration.add(&map(cost), Some).unwrap();
+    }
+    let (cost, lethal) = (registration.cost(), registration.lethal());
+    assert!((cost[0] - 0.2).abs() < 1e-6, "passable mean {}", cost[0]);
+    assert_eq!(lethal[0], 1.0);
+    assert_eq!(lethal[1], 0.0, "never lethal");
+    assert!(lethal[2].is_nan() && cost[2].is_nan(), "never observed");
+    assert_eq!(registration.counts()[0], 10);
+}

@@ -6,18 +6,20 @@
 //! - [`Method::Ours`]: the heatmap is folded into heading scores A_k by eq. 8 over the node's own
 //!   [`HeadingTable`], and compared with the frontier labels A*_k by eq. 9 (EMD of the normalised scores plus
 //!   λ_reg·Σ|A_k|), over the bins the camera covers and the label knows.
-//! - [`Method::Dos`]: demonstration only: MSE against 1 at the demonstrated bin and 0 at the other covered
-//!   bins, plus a hinge that ranks the demonstrated bin above the others.
+//! - [`Method::Dos`]: demonstration only: MSE against a Gaussian around the demonstrated bin over the covered
+//!   bins, plus a hinge that ranks the demonstrated bin above the bins further than a few bins away.
 //! - [`Method::Lrn`]: image-space binary cross-entropy against 0/1 heatmap targets.
 //!
-//! AdamW, seeded init, split and shuffling (the same seed and thread count give the same weights), a held-out
-//! validation split, and the best-validation decoder kept (and checkpointed each epoch where asked).
+//! AdamW, seeded init, split and shuffling (the same seed and thread count give the same weights), whole
+//! drives held out for validation, and the best-validation decoder kept (and checkpointed each epoch where
+//! asked). Each epoch's losses are logged with their parts (ours: EMD and regulariser).
 
 mod heading;
 mod loss;
 mod model;
 mod plot;
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -49,6 +51,9 @@ pub struct Samples {
     pub demonstrated_bin: Vec<Option<usize>>,
     /// n·4h·4w heatmap targets, 0 or 1, row-major (LRN).
     pub image_targets: Option<Vec<u8>>,
+    /// The drive (its bag's path) of each sample, or empty where unknown: validation holds out whole drives,
+    /// as frames 0.5 s apart in one drive are near-copies of each other.
+    pub drive: Vec<String>,
 }
 
 /// The loss to train with.
@@ -56,9 +61,16 @@ pub struct Samples {
 pub enum Method {
     /// Eq. 9: EMD between the normalised A and A*, plus `lambda_reg`·Σ|A_k|.
     Ours { lambda_reg: f32 },
-    /// Demonstration only: MSE to the one-hot demonstrated bin plus `rank_weight` times the mean hinge
-    /// max(0, `margin` − (A_d − A_k)).
-    Dos { rank_weight: f32, margin: f32 },
+    /// Demonstration only: MSE to exp(−(k − d)²/2σ²) around the demonstrated bin d (σ = `sigma_bins`) plus
+    /// `rank_weight` times the mean hinge max(0, `margin` − (A_d − A_k)) over the bins k more than
+    /// `exclude_bins` from d. A one-hot target and a hinge against every bin ask the decoder to single out d
+    /// from neighbours 1.4° away, which its few-bin resolution cannot, and leave a constant output optimal.
+    Dos {
+        rank_weight: f32,
+        margin: f32,
+        sigma_bins: f32,
+        exclude_bins: usize,
+    },
     /// Image-space binary cross-entropy, positives weighted by `pos_weight`.
     Lrn { pos_weight: f32 },
 }
@@ -70,6 +82,8 @@ impl Method {
     pub const DOS: Self = Self::Dos {
         rank_weight: 1.0,
         margin: 0.1,
+        sigma_bins: 3.0,
+        exclude_bins: 3,
     };
     pub const LRN: Self = Self::Lrn { pos_weight: 1.0 };
 
@@ -89,7 +103,11 @@ impl Method {
             Self::Dos {
                 rank_weight,
                 margin,
-            } => format!("dos (MSE + rank, rank_weight = {rank_weight}, margin = {margin})"),
+                sigma_bins,
+                exclude_bins,
+            } => format!(
+                "dos (MSE + rank, rank_weight = {rank_weight}, margin = {margin}, sigma_bins = {sigma_bins}, exclude_bins = {exclude_bins})"
+            ),
             Self::Lrn { pos_weight } => format!("lrn (image BCE, pos_weight = {pos_weight})"),
         }
     }
@@ -107,7 +125,15 @@ impl Method {
             Self::Dos {
                 rank_weight,
                 margin,
-            } => at_least_zero("rank_weight", rank_weight).and(at_least_zero("margin", margin)),
+                sigma_bins,
+                ..
+            } => at_least_zero("rank_weight", rank_weight)
+                .and(at_least_zero("margin", margin))
+                .and(if sigma_bins.is_finite() && sigma_bins > 0.0 {
+                    Ok(())
+                } else {
+                    Err(param("sigma_bins", sigma_bins, "a finite value > 0"))
+                }),
             Self::Lrn { pos_weight } if pos_weight.is_finite() && pos_weight > 0.0 => Ok(()),
             Self::Lrn { pos_weight } => Err(param("pos_weight", pos_weight, "a finite value > 0")),
         }
@@ -124,7 +150,7 @@ pub struct TrainParams {
     pub weight_decay: f32,
     /// Seeds the initial weights, the validation split and the shuffling.
     pub seed: u64,
-    /// Share of the samples held out for validation, in [0, 1).
+    /// Share of the samples held out for validation, in [0, 1): whole drives adding up to about that many.
     pub validation_fraction: f32,
     /// Threads of the tensor kernels; `None` uses rayon's global pool (all cores).
     pub threads: Option<usize>,
@@ -152,19 +178,39 @@ impl Default for TrainParams {
     }
 }
 
+/// A mean loss and its parts by name (ours: `emd`, `regulariser`; DOS: `mse`, `rank`; LRN: `bce`), which add
+/// up to it. As JSON: `{"total": .., "emd": .., ..}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Losses {
+    pub total: f32,
+    pub parts: Vec<(&'static str, f32)>,
+}
+
+impl serde::Serialize for Losses {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(1 + self.parts.len()))?;
+        map.serialize_entry("total", &self.total)?;
+        for (name, value) in &self.parts {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
 /// Mean losses of one epoch (1-based), over its training and validation samples.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EpochLosses {
     pub epoch: usize,
-    pub train: f32,
+    pub train: Losses,
     /// `None` without a validation split.
-    pub validation: Option<f32>,
+    pub validation: Option<Losses>,
     /// Wall time of the epoch, validation included.
     pub seconds: f32,
 }
 
 /// What [`train`] reports while it runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
     /// One optimiser step done (batches counted from 1).
     Batch {
@@ -185,6 +231,9 @@ pub struct Trained {
     pub history: Vec<EpochLosses>,
     /// Samples left out of training and validation: DOS skips those without a demonstrated bin in view.
     pub skipped: usize,
+    /// The drives held out for validation, or `None` where fewer than two drives were known and the
+    /// validation samples are a random share of the frames.
+    pub validation_drives: Option<Vec<String>>,
 }
 
 /// Why training (or prediction) cannot run, naming what is wrong.
@@ -411,6 +460,9 @@ fn validate(
     let per_sample = s.channels * s.height * s.width;
     length("features", s.n * per_sample, s.features.len())?;
     check_features(&s.features, per_sample)?;
+    if !s.drive.is_empty() {
+        length("drives", s.n, s.drive.len())?;
+    }
     let camera = table.camera();
     let (width, height) = (UPSAMPLE * s.width, UPSAMPLE * s.height);
     if (camera.width as usize, camera.height as usize) != (width, height) {
@@ -421,9 +473,12 @@ fn validate(
             height,
         });
     }
-    if !table.covered_bins().contains(&true) {
+    let covered: Vec<usize> = (table.covered_bins().iter().enumerate())
+        .filter_map(|(k, &c)| c.then_some(k))
+        .collect();
+    let (Some(&first), Some(&last)) = (covered.first(), covered.last()) else {
         return Err(TrainError::NoCoveredBin);
-    }
+    };
     let bins = table.bins().count;
     method.validate()?;
     match method {
@@ -442,7 +497,7 @@ fn validate(
                 }
             }
         }
-        Method::Dos { .. } => {
+        Method::Dos { exclude_bins, .. } => {
             length("demonstrated bins", s.n, s.demonstrated_bin.len())?;
             for (sample, bin) in s.demonstrated_bin.iter().enumerate() {
                 if let Some(bin) = *bin
@@ -450,6 +505,17 @@ fn validate(
                 {
                     return Err(TrainError::DemonstratedBin { sample, bin, bins });
                 }
+            }
+            // Otherwise the hinge of a sample demonstrated there would rank d against nothing.
+            if covered
+                .iter()
+                .any(|&d| (d - first).max(last - d) <= *exclude_bins)
+            {
+                return Err(param(
+                    "exclude_bins",
+                    exclude_bins,
+                    "a value that leaves each bin in view a rival further away",
+                ));
             }
         }
         Method::Lrn { .. } => {
@@ -508,7 +574,10 @@ enum Targets {
         lambda_reg: f32,
     },
     Dos {
+        /// The Gaussian target, the one-hot demonstrated bin, the rivals of the hinge, the covered bins.
+        target: Vec<f32>,
         demonstrated: Vec<f32>,
+        rivals: Vec<f32>,
         mask: Vec<f32>,
         rank_weight: f32,
         margin: f32,
@@ -561,20 +630,29 @@ impl<'a> Task<'a> {
             Method::Dos {
                 rank_weight,
                 margin,
+                sigma_bins,
+                exclude_bins,
             } => {
                 let row: Vec<f32> = covered.iter().map(|&c| f32::from(u8::from(c))).collect();
+                let (mut target, mut rivals) =
+                    (vec![0.0; samples.n * bins], vec![0.0; samples.n * bins]);
                 let mut demonstrated = vec![0.0; samples.n * bins];
                 let mut usable = Vec::new();
                 for (i, bin) in samples.demonstrated_bin.iter().enumerate() {
                     if let Some(k) = *bin
                         && covered[k]
                     {
+                        let (t, r) = loss::dos_rows(k, &covered, sigma_bins, exclude_bins);
+                        target[i * bins..(i + 1) * bins].copy_from_slice(&t);
+                        rivals[i * bins..(i + 1) * bins].copy_from_slice(&r);
                         demonstrated[i * bins + k] = 1.0;
                         usable.push(i);
                     }
                 }
                 let targets = Targets::Dos {
+                    target,
                     demonstrated,
+                    rivals,
                     mask: row.repeat(samples.n),
                     rank_weight,
                     margin,
@@ -606,8 +684,8 @@ impl<'a> Task<'a> {
         (task, usable)
     }
 
-    /// The batch mean loss of `batch` (sample indices) through `net`, on `fold`'s device.
-    fn loss(&self, net: &Net, fold: &Fold, batch: &[usize], device: &Device) -> Tensor<1> {
+    /// The parts of the batch mean loss of `batch` (sample indices) through `net`, on `fold`'s device.
+    fn loss(&self, net: &Net, fold: &Fold, batch: &[usize], device: &Device) -> loss::Parts {
         let s = self.samples;
         let per_sample = s.channels * s.height * s.width;
         let b = batch.len();
@@ -634,13 +712,17 @@ impl<'a> Task<'a> {
                 *lambda_reg,
             ),
             Targets::Dos {
+                target,
                 demonstrated,
+                rivals,
                 mask,
                 rank_weight,
                 margin,
             } => loss::dos(
                 fold.scores(logits),
+                rows2(target, k),
                 rows2(demonstrated, k),
+                rows2(rivals, k),
                 rows2(mask, k),
                 *rank_weight,
                 *margin,
@@ -677,19 +759,20 @@ fn run(
     checkpoints: Option<&Path>,
     progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<Trained, TrainError> {
-    let (task, mut usable) = Task::new(samples, table, method);
+    let (task, usable) = Task::new(samples, table, method);
     let skipped = samples.n - usable.len();
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    usable.shuffle(&mut rng);
-    let held_out = ((usable.len() as f32 * params.validation_fraction).round() as usize)
-        .min(usable.len().saturating_sub(1));
-    let (validation, training) = usable.split_at(held_out);
-    let mut training = training.to_vec();
+    let Split {
+        mut training,
+        validation,
+        drives: validation_drives,
+    } = split(samples, usable, params.validation_fraction, &mut rng);
     if training.is_empty() {
+        // Then every usable sample is held out.
         return Err(TrainError::NoTrainingSamples {
-            usable: usable.len(),
+            usable: validation.len(),
             skipped,
-            held_out,
+            held_out: validation.len(),
         });
     }
     if let Some(dir) = checkpoints {
@@ -721,16 +804,17 @@ fn run(
         dataset: params.dataset.clone(),
         train_samples,
         validation_samples: validation.len(),
-        train_loss: losses.train,
-        validation_loss: losses.validation,
+        train_loss: losses.train.total,
+        validation_loss: losses.validation.as_ref().map(|v| v.total),
     };
     for epoch in 1..=params.epochs {
         let start = Instant::now();
         training.shuffle(&mut rng);
-        let mut sum = 0.0f64;
+        let mut sums = Sums::default();
         for (i, batch) in training.chunks(params.batch_size).enumerate() {
-            let loss = task.loss(&net, &fold, batch, &device);
-            let value: f32 = loss.clone().into_scalar();
+            let parts = task.loss(&net, &fold, batch, &device);
+            let values = values(&parts);
+            let value: f32 = values.iter().map(|(_, v)| v).sum();
             if !value.is_finite() {
                 return Err(TrainError::Diverged {
                     epoch,
@@ -738,9 +822,9 @@ fn run(
                     loss: value,
                 });
             }
-            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            let grads = GradientsParams::from_grads(loss::total(parts).backward(), &net);
             net = optimizer.step(params.learning_rate, net, grads);
-            sum += f64::from(value) * batch.len() as f64;
+            sums.add(&values, batch.len());
             progress(Progress::Batch {
                 epoch,
                 batch: i + 1,
@@ -750,24 +834,21 @@ fn run(
         }
         let eval = net.valid();
         let validation_loss = (!validation.is_empty()).then(|| {
-            let total: f64 = validation
-                .chunks(params.batch_size)
-                .map(|batch| {
-                    let loss: f32 = task.loss(&eval, &plain_fold, batch, &plain).into_scalar();
-                    f64::from(loss) * batch.len() as f64
-                })
-                .sum();
-            (total / validation.len() as f64) as f32
+            let mut sums = Sums::default();
+            for batch in validation.chunks(params.batch_size) {
+                let parts = task.loss(&eval, &plain_fold, batch, &plain);
+                sums.add(&values(&parts), batch.len());
+            }
+            sums.mean()
         });
         let losses = EpochLosses {
             epoch,
-            train: (sum / training.len() as f64) as f32,
+            train: sums.mean(),
             validation: validation_loss,
             seconds: start.elapsed().as_secs_f32(),
         };
-        history.push(losses);
-        progress(Progress::Epoch(losses));
-        let score = losses.validation.unwrap_or(losses.train);
+        progress(Progress::Epoch(losses.clone()));
+        let score = losses.validation.as_ref().unwrap_or(&losses.train).total;
         if best.as_ref().is_none_or(|(b, _)| score < *b) {
             let decoder = eval.to_decoder(params.seed, Some(training_record(epoch, &losses)))?;
             if let Some(dir) = checkpoints {
@@ -775,6 +856,7 @@ fn run(
             }
             best = Some((score, decoder));
         }
+        history.push(losses);
         if let Some(dir) = checkpoints {
             let best_epoch = best.as_ref().and_then(|(_, d)| d.training.as_ref());
             let json = serde_json::json!({
@@ -786,6 +868,7 @@ fn run(
                 "train_samples": train_samples,
                 "validation_samples": validation.len(),
                 "skipped": skipped,
+                "validation_drives": validation_drives,
                 "history": history,
             });
             write_atomic(
@@ -804,7 +887,92 @@ fn run(
         decoder,
         history,
         skipped,
+        validation_drives,
     })
+}
+
+/// The parts' values of a loss.
+fn values(parts: &loss::Parts) -> Vec<(&'static str, f32)> {
+    (parts.iter())
+        .map(|(name, t)| (*name, t.clone().into_scalar()))
+        .collect()
+}
+
+/// Batch losses summed by part, each weighted by its batch's size, for an epoch's means.
+#[derive(Default)]
+struct Sums {
+    samples: usize,
+    parts: Vec<(&'static str, f64)>,
+}
+
+impl Sums {
+    fn add(&mut self, parts: &[(&'static str, f32)], batch: usize) {
+        if self.parts.is_empty() {
+            self.parts = parts.iter().map(|&(name, _)| (name, 0.0)).collect();
+        }
+        for ((_, sum), (_, v)) in self.parts.iter_mut().zip(parts) {
+            *sum += f64::from(*v) * batch as f64;
+        }
+        self.samples += batch;
+    }
+
+    fn mean(&self) -> Losses {
+        let parts: Vec<_> = (self.parts.iter())
+            .map(|&(name, sum)| (name, (sum / self.samples as f64) as f32))
+            .collect();
+        Losses {
+            total: parts.iter().map(|(_, v)| v).sum(),
+            parts,
+        }
+    }
+}
+
+/// The training and validation samples, and the drives held out (see [`split`]).
+struct Split {
+    training: Vec<usize>,
+    validation: Vec<usize>,
+    drives: Option<Vec<String>>,
+}
+
+/// Holds out whole drives, a seeded choice whose `usable` samples add up to about `fraction` of them: at
+/// least one drive where `fraction` > 0, never all. Frames of one drive are near-copies, so a random split of
+/// frames would validate on the training data. With fewer than two drives: a random share of the samples.
+fn split(samples: &Samples, mut usable: Vec<usize>, fraction: f32, rng: &mut ChaCha8Rng) -> Split {
+    let mut sizes = BTreeMap::<&str, usize>::new();
+    if !samples.drive.is_empty() {
+        for &i in &usable {
+            *sizes.entry(samples.drive[i].as_str()).or_default() += 1;
+        }
+    }
+    let wanted = usable.len() as f32 * fraction;
+    if sizes.len() < 2 {
+        usable.shuffle(rng);
+        let held_out = (wanted.round() as usize).min(usable.len().saturating_sub(1));
+        let training = usable.split_off(held_out);
+        return Split {
+            training,
+            validation: usable,
+            drives: None,
+        };
+    }
+    let mut drives: Vec<(&str, usize)> = sizes.into_iter().collect();
+    drives.shuffle(rng);
+    // The first drive, then each that brings the count nearer the wanted one; the last is kept for training.
+    let (mut held, mut count) = (BTreeSet::new(), 0);
+    for &(drive, size) in &drives[..drives.len() - 1] {
+        let nearer = ((count + size) as f32 - wanted).abs() < (count as f32 - wanted).abs();
+        if fraction > 0.0 && (held.is_empty() || nearer) {
+            held.insert(drive);
+            count += size;
+        }
+    }
+    let (validation, training) =
+        (usable.into_iter()).partition(|&i| held.contains(samples.drive[i].as_str()));
+    Split {
+        training,
+        validation,
+        drives: Some(held.into_iter().map(str::to_owned).collect()),
+    }
 }
 
 /// Writes through a temporary file and a rename, so an interrupted run leaves the previous checkpoint whole.
@@ -861,6 +1029,7 @@ mod tests {
             heading_labels: labels,
             demonstrated_bin: vec![Some(7), Some(9), Some(8)],
             image_targets: Some((0..n * 192).map(|i| u8::from(i % 7 == 0)).collect()),
+            drive: Vec::new(),
         };
         (samples, table)
     }
@@ -886,6 +1055,90 @@ mod tests {
     }
 
     #[test]
+    fn validation_holds_out_whole_drives_adding_up_to_about_its_share() {
+        // Six drives of 30, 20, 20, 10, 10 and 10 samples, their frames interleaved.
+        let sizes = [30, 20, 20, 10, 10, 10];
+        let mut drive: Vec<String> = (sizes.iter().enumerate())
+            .flat_map(|(d, &n)| vec![format!("drive{d}.bag"); n])
+            .collect();
+        drive.shuffle(&mut ChaCha8Rng::seed_from_u64(1));
+        let samples = Samples {
+            n: 100,
+            drive,
+            ..Default::default()
+        };
+        let drives_of = |ix: &[usize]| -> BTreeSet<String> {
+            ix.iter().map(|&i| samples.drive[i].clone()).collect()
+        };
+        let mut choices = BTreeSet::new();
+        for seed in 0..20 {
+            let s = split(
+                &samples,
+                (0..100).collect(),
+                0.2,
+                &mut ChaCha8Rng::seed_from_u64(seed),
+            );
+            let held = drives_of(&s.validation);
+            assert!(
+                held.is_disjoint(&drives_of(&s.training)),
+                "seed {seed}: {held:?}"
+            );
+            assert_eq!(s.drives.unwrap().into_iter().collect::<BTreeSet<_>>(), held);
+            assert_eq!(s.training.len() + s.validation.len(), 100);
+            // 20 wanted; whole drives of 10 to 30 get within one drive of it.
+            assert!(
+                (10..=30).contains(&s.validation.len()),
+                "seed {seed}: {}",
+                s.validation.len()
+            );
+            choices.insert(held);
+        }
+        assert!(
+            choices.len() > 3,
+            "the seed chooses the drives: {choices:?}"
+        );
+        // With no share to hold out, no drive is; two drives of which one is wanted: one each side.
+        let s = split(
+            &samples,
+            (0..100).collect(),
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(0),
+        );
+        assert_eq!((s.training.len(), s.drives), (100, Some(Vec::new())));
+        let two = Samples {
+            n: 4,
+            drive: ["a", "a", "b", "b"].map(String::from).to_vec(),
+            ..Default::default()
+        };
+        let s = split(
+            &two,
+            (0..4).collect(),
+            0.9,
+            &mut ChaCha8Rng::seed_from_u64(0),
+        );
+        assert_eq!((s.training.len(), s.validation.len()), (2, 2));
+
+        // One drive, or none known: a random share of the frames, and no drive named.
+        for drive in [vec!["a".to_owned(); 10], Vec::new()] {
+            let one = Samples {
+                n: 10,
+                drive,
+                ..Default::default()
+            };
+            let s = split(
+                &one,
+                (0..10).collect(),
+                0.3,
+                &mut ChaCha8Rng::seed_from_u64(0),
+            );
+            assert_eq!(
+                (s.training.len(), s.validation.len(), s.drives),
+                (7, 3, None)
+            );
+        }
+    }
+
+    #[test]
     fn autodiff_gradients_of_each_loss_equal_finite_differences() {
         let (samples, table) = tiny();
         let batch = [0, 1, 2];
@@ -895,18 +1148,21 @@ mod tests {
         let plain_fold = Fold::new(&table, &plain);
         for method in [
             Method::Ours { lambda_reg: 1e-3 },
+            // tiny() has 8 bins in view: w = 1 leaves rivals. σ only shapes the constant target; a narrow one
+            // keeps the gradient well above the f32 rounding of the loss.
             Method::Dos {
                 rank_weight: 0.7,
                 margin: 0.3,
+                sigma_bins: 0.5,
+                exclude_bins: 1,
             },
             Method::Lrn { pos_weight: 4.0 },
         ] {
             let (task, _) = Task::new(&samples, &table, &method);
             let device = Device::flex().autodiff();
             let net = Net::new(&decoder, &device);
-            let grads = task
-                .loss(&net, &Fold::new(&table, &device), &batch, &device)
-                .backward();
+            let parts = task.loss(&net, &Fold::new(&table, &device), &batch, &device);
+            let grads = loss::total(parts).backward();
             let grad =
                 |p: &burn::module::Param<Tensor<4>>| model::values(p.val().grad(&grads).unwrap());
             let grad1 =
@@ -919,10 +1175,8 @@ mod tests {
             assert_eq!(g.len(), w0.len());
             let loss_at = |w: &[f32]| -> f64 {
                 let net = Net::new(&unflat(&decoder, w), &plain);
-                f64::from(
-                    task.loss(&net, &plain_fold, &batch, &plain)
-                        .into_scalar::<f32>(),
-                )
+                let parts = task.loss(&net, &plain_fold, &batch, &plain);
+                f64::from(loss::total(parts).into_scalar::<f32>())
             };
             let central = |direction: &[f64], h: f64| {
                 let shifted = |sign: f64| -> Vec<f32> {

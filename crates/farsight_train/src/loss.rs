@@ -1,4 +1,5 @@
-//! The three training losses, each a batch mean. Masks are 0/1 tensors built on the host, so no NaN label
+//! The three training losses, each returned as its named parts (batch means) whose sum is the loss, so the
+//! history can show what each part contributes. Masks are 0/1 tensors built on the host, so no NaN label
 //! ever enters a tensor.
 
 use burn::tensor::Tensor;
@@ -7,15 +8,25 @@ use burn::tensor::activation::{log_sigmoid, relu};
 /// Keeps the gradient of √x finite where the two cumulative sums agree exactly.
 const SQRT_EPSILON: f32 = 1e-12;
 
-/// Eq. 9 over the valid bins (`mask`): L = ‖cs(p_A) − cs(p_A*)‖₂ / K² + λ·Σ|A_k|, p = A/ΣA over those bins;
-/// `has_frontier` [B, 1] is 0 for a sample whose A* sums to 0, which keeps only the regulariser.
+/// A loss's parts by name; the loss is their sum.
+pub(crate) type Parts = Vec<(&'static str, Tensor<1>)>;
+
+/// The loss: the sum of its parts.
+pub(crate) fn total(parts: Parts) -> Tensor<1> {
+    (parts.into_iter().map(|(_, t)| t))
+        .reduce(|a, b| a + b)
+        .expect("a loss has parts")
+}
+
+/// Eq. 9 over the valid bins (`mask`): `emd` = ‖cs(p_A) − cs(p_A*)‖₂ / K² and `regulariser` = λ·Σ|A_k|,
+/// p = A/ΣA over those bins; `has_frontier` [B, 1] is 0 for a sample whose A* sums to 0, whose EMD is left out.
 pub(crate) fn emd(
     scores: Tensor<2>,
     labels: Tensor<2>,
     mask: Tensor<2>,
     has_frontier: Tensor<2>,
     lambda_reg: f32,
-) -> Tensor<1> {
+) -> Parts {
     let [_, bins] = scores.dims();
     let a = scores * mask.clone();
     let target = labels * mask;
@@ -31,34 +42,66 @@ pub(crate) fn emd(
         .sqrt()
         .div_scalar((bins * bins) as f32);
     let regulariser = a.abs().sum_dim(1).mul_scalar(lambda_reg);
-    (distance * has_frontier + regulariser).mean()
+    vec![
+        ("emd", (distance * has_frontier).mean()),
+        ("regulariser", regulariser.mean()),
+    ]
 }
 
-/// DOS: MSE against 1 at the demonstrated bin and 0 at the other valid bins, plus `rank_weight` times the mean
-/// hinge max(0, margin − (A_d − A_k)) over the valid k ≠ d. `demonstrated` is one-hot [B, K].
+/// DOS: `mse` against the smoothed demonstration `target` over the valid bins (`mask`), and `rank` =
+/// `rank_weight` times the mean hinge max(0, margin − (A_d − A_k)) over the `rivals` k (valid bins far enough
+/// from d). `demonstrated` is one-hot [B, K] at d.
 pub(crate) fn dos(
     scores: Tensor<2>,
+    target: Tensor<2>,
     demonstrated: Tensor<2>,
+    rivals: Tensor<2>,
     mask: Tensor<2>,
     rank_weight: f32,
     margin: f32,
-) -> Tensor<1> {
-    let valid = mask.clone().sum_dim(1);
-    let mse = (scores.clone() - demonstrated.clone()).square() * mask.clone();
-    let mse = mse.sum_dim(1) / valid.clone();
-    let at_demonstrated = (scores.clone() * demonstrated.clone()).sum_dim(1);
-    let others = mask - demonstrated;
-    let hinge = relu((scores - at_demonstrated).add_scalar(margin)) * others;
-    let rank = hinge.sum_dim(1) / valid.sub_scalar(1.0).clamp_min(1.0);
-    (mse + rank.mul_scalar(rank_weight)).mean()
+) -> Parts {
+    let mse = (scores.clone() - target).square() * mask.clone();
+    let mse = mse.sum_dim(1) / mask.sum_dim(1);
+    let at_demonstrated = (scores.clone() * demonstrated).sum_dim(1);
+    let hinge = relu((scores - at_demonstrated).add_scalar(margin)) * rivals.clone();
+    let rank = hinge.sum_dim(1) / rivals.sum_dim(1).clamp_min(1.0);
+    vec![
+        ("mse", mse.mean()),
+        ("rank", rank.mul_scalar(rank_weight).mean()),
+    ]
+}
+
+/// DOS's rows for a sample demonstrated at bin `d`: the target exp(−(k − d)²/2σ²) (σ = `sigma` bins) over the
+/// `covered` bins, 0 elsewhere, and its rivals: the covered bins more than `exclude` bins from d. A decoder
+/// of a few bins' resolution cannot rank d above its neighbours, so those are neither rivals nor zeros.
+/// Bin distances do not wrap: the camera covers less than the bins' span.
+pub(crate) fn dos_rows(
+    d: usize,
+    covered: &[bool],
+    sigma: f32,
+    exclude: usize,
+) -> (Vec<f32>, Vec<f32>) {
+    covered
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            let offset = k.abs_diff(d);
+            let target = (-((offset * offset) as f32) / (2.0 * sigma * sigma)).exp();
+            let valid = f32::from(u8::from(c));
+            (
+                valid * target,
+                valid * f32::from(u8::from(offset > exclude)),
+            )
+        })
+        .unzip()
 }
 
 /// LRN: binary cross-entropy of sigmoid(logits) against 0/1 targets, positives weighted by `pos_weight`;
 /// log σ(x) and log σ(−x) straight from the logits, so saturated logits stay finite.
-pub(crate) fn bce(logits: Tensor<2>, targets: Tensor<2>, pos_weight: f32) -> Tensor<1> {
+pub(crate) fn bce(logits: Tensor<2>, targets: Tensor<2>, pos_weight: f32) -> Parts {
     let positive = targets.clone() * log_sigmoid(logits.clone()).mul_scalar(pos_weight);
     let negative = (targets.neg().add_scalar(1.0)) * log_sigmoid(logits.neg());
-    (positive + negative).neg().mean()
+    vec![("bce", (positive + negative).neg().mean())]
 }
 
 #[cfg(test)]
@@ -72,8 +115,13 @@ mod tests {
         Tensor::from_data(TensorData::new(flat, [rows.len(), cols]), &Device::flex())
     }
 
-    fn scalar(t: Tensor<1>) -> f64 {
-        f64::from(t.into_scalar::<f32>())
+    fn scalar(parts: Parts) -> f64 {
+        f64::from(total(parts).into_scalar::<f32>())
+    }
+
+    fn part(parts: &Parts, name: &str) -> f64 {
+        let (_, t) = parts.iter().find(|(n, _)| *n == name).unwrap();
+        f64::from(t.clone().into_scalar::<f32>())
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -90,7 +138,10 @@ mod tests {
         let has = tensor(&[&[1.0]]);
         let l = scalar(emd(a.clone(), t.clone(), ones.clone(), has.clone(), 0.0));
         assert!(close(l, 0.34f64.sqrt() / 16.0), "{l}");
-        let l = scalar(emd(a.clone(), t.clone(), ones, has.clone(), 0.5));
+        let parts = emd(a.clone(), t.clone(), ones, has.clone(), 0.5);
+        assert!(close(part(&parts, "emd"), 0.34f64.sqrt() / 16.0));
+        assert!(close(part(&parts, "regulariser"), 0.5));
+        let l = scalar(parts);
         assert!(close(l, 0.34f64.sqrt() / 16.0 + 0.5), "{l}");
 
         // Mask bin 0 out: p = [.2 .3 .4]/.9, q = [.6 .4 .2]/1.2 over the valid bins; the cumsum runs over
@@ -137,16 +188,39 @@ mod tests {
 
     #[test]
     fn dos_and_bce_match_hand_computed_values() {
-        // Valid bins 0..3 of 4, demonstrated bin 1, margin 0.5. MSE: (.2² + (1−.6)² + .7²)/3 = .23;
-        // hinges: bin 0: max(0, .5 − (.6 − .2)) = .1, bin 2: max(0, .5 − (.6 − .7)) = .6 → mean .35.
-        let l = scalar(dos(
-            tensor(&[&[0.2, 0.6, 0.7, 0.9]]),
-            tensor(&[&[0.0, 1.0, 0.0, 0.0]]),
-            tensor(&[&[1.0, 1.0, 1.0, 0.0]]),
+        // Bins 0..4 of 6 covered, demonstrated bin 1, σ = 1 bin, ±1 bin left out of the hinge.
+        let covered = [true, true, true, true, true, false];
+        let (target, rivals) = dos_rows(1, &covered, 1.0, 1);
+        let g = |k: f64| (-(k - 1.0) * (k - 1.0) / 2.0).exp();
+        let expected = [g(0.0), 1.0, g(2.0), g(3.0), g(4.0), 0.0];
+        assert!(
+            target
+                .iter()
+                .zip(expected)
+                .all(|(&t, e)| close(t.into(), e)),
+            "{target:?}"
+        );
+        assert_eq!(rivals, [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+
+        // MSE over the 5 covered bins to that target; margin 0.1: bin 2 scores above bin 1 unpunished (a
+        // neighbour), bin 3 is beaten by 0.3 (hinge 0), bin 4 beats it by 0.05 (hinge 0.15) → mean 0.075.
+        let scores = [0.5, 0.6, 0.7, 0.3, 0.65, 0.9];
+        let mse = (0..5)
+            .map(|k| (scores[k] - f64::from(target[k])).powi(2))
+            .sum::<f64>()
+            / 5.0;
+        let parts = dos(
+            tensor(&[&scores.map(|v| v as f32)]),
+            tensor(&[&target]),
+            tensor(&[&[0.0, 1.0, 0.0, 0.0, 0.0, 0.0]]),
+            tensor(&[&rivals]),
+            tensor(&[&covered.map(|c| f32::from(u8::from(c)))]),
             2.0,
-            0.5,
-        ));
-        assert!(close(l, 0.23 + 2.0 * 0.35), "{l}");
+            0.1,
+        );
+        assert!(close(part(&parts, "mse"), mse), "{mse}");
+        assert!(close(part(&parts, "rank"), 2.0 * 0.075));
+        assert!(close(scalar(parts), mse + 0.15));
 
         // −[w·y·log σ(x) + (1−y)·log(1 − σ(x))], one positive (w = 3) and one negative, and a saturated
         // logit that a naive log(σ) would turn into −inf.

@@ -1,5 +1,6 @@
-//! The loss curves as a PNG: axes with ticks, training and validation loss per epoch, a legend. Text comes
-//! from an 8×8 bitmap font, so no font file or rasteriser is needed.
+//! The loss curves as a PNG: axes with ticks, training and validation loss per epoch and, for a loss of
+//! several parts (ours: EMD and regulariser), each part, a legend. Text comes from an 8×8 bitmap font, so no
+//! font file or rasteriser is needed.
 
 use std::path::Path;
 
@@ -9,24 +10,34 @@ use crate::{EpochLosses, TrainError, param};
 
 const WIDTH: u32 = 960;
 const HEIGHT: u32 = 600;
-/// Plot area inside the margins: room for y tick labels on the left, x ticks and the axis name below.
+/// Plot area inside the margins: room for y tick labels on the left, the legend on the right (outside, so it
+/// hides no curve), x ticks and the axis name below.
 const LEFT: i32 = 110;
-const RIGHT: i32 = WIDTH as i32 - 30;
+const RIGHT: i32 = WIDTH as i32 - 240;
 const TOP: i32 = 50;
 const BOTTOM: i32 = HEIGHT as i32 - 60;
-const TRAIN: Rgb<u8> = Rgb([31, 119, 180]);
-const VALIDATION: Rgb<u8> = Rgb([255, 127, 14]);
+/// Training and validation total, then each part's training and validation (matplotlib's first six).
+const COLOURS: [Rgb<u8>; 6] = [
+    Rgb([31, 119, 180]),
+    Rgb([255, 127, 14]),
+    Rgb([44, 160, 44]),
+    Rgb([214, 39, 40]),
+    Rgb([148, 103, 189]),
+    Rgb([140, 86, 75]),
+];
 const INK: Rgb<u8> = Rgb([0, 0, 0]);
 const GRID: Rgb<u8> = Rgb([225, 225, 225]);
 
-/// Writes `history` as a PNG at `path`: loss against epoch, training in blue, validation in orange.
+/// Writes `history` as a PNG at `path`: loss against epoch, training in blue, validation in orange, and the
+/// parts of the loss (where it has more than one) in further colours.
 pub fn loss_curve_png(history: &[EpochLosses], title: &str, path: &Path) -> Result<(), TrainError> {
     if history.is_empty() {
         return Err(param("history", "[]", "at least one epoch"));
     }
-    let values = history
+    let series = series(history);
+    let values = series
         .iter()
-        .flat_map(|e| std::iter::once(e.train).chain(e.validation));
+        .flat_map(|(_, points)| points.iter().map(|p| p.1));
     let (lo, hi) = values.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     });
@@ -66,28 +77,16 @@ pub fn loss_curve_png(history: &[EpochLosses], title: &str, path: &Path) -> Resu
     line(&mut img, (LEFT, BOTTOM), (RIGHT, BOTTOM), INK, 1);
     text(&mut img, (LEFT + RIGHT) / 2 - 40, BOTTOM + 32, "epoch", 2);
     text(&mut img, 10, TOP - 30, "loss", 2);
-    text(&mut img, LEFT, 12, title, 2);
+    // Half size where a long title (DOS's settings) would run off the image.
+    let scale = if LEFT + 16 * title.len() as i32 <= WIDTH as i32 {
+        2
+    } else {
+        1
+    };
+    text(&mut img, LEFT, 12, title, scale);
 
-    let series = [
-        (
-            "train",
-            TRAIN,
-            history
-                .iter()
-                .map(|e| (e.epoch as f64, e.train))
-                .collect::<Vec<_>>(),
-        ),
-        (
-            "validation",
-            VALIDATION,
-            history
-                .iter()
-                .filter_map(|e| Some((e.epoch as f64, e.validation?)))
-                .collect(),
-        ),
-    ];
-    let mut legend_y = TOP + 10;
-    for (name, colour, points) in &series {
+    let mut legend_y = TOP;
+    for ((name, points), colour) in series.iter().zip(COLOURS.iter().cycle()) {
         if points.is_empty() {
             continue;
         }
@@ -101,18 +100,52 @@ pub fn loss_curve_png(history: &[EpochLosses], title: &str, path: &Path) -> Resu
         }
         line(
             &mut img,
-            (RIGHT - 200, legend_y + 7),
-            (RIGHT - 170, legend_y + 7),
+            (RIGHT + 20, legend_y + 3),
+            (RIGHT + 45, legend_y + 3),
             *colour,
             2,
         );
-        text(&mut img, RIGHT - 160, legend_y, name, 2);
-        legend_y += 24;
+        text(&mut img, RIGHT + 55, legend_y, name, 1);
+        legend_y += 16;
     }
     img.save(path).map_err(|source| TrainError::Image {
         path: path.to_owned(),
         source,
     })
+}
+
+/// The curves by name, (epoch, loss) each: the training and validation totals, then, for a loss of several
+/// parts, each part's training and validation.
+fn series(history: &[EpochLosses]) -> Vec<(String, Vec<(f64, f32)>)> {
+    let parts: Vec<&str> = history[0].train.parts.iter().map(|(n, _)| *n).collect();
+    let mut curves = vec![None];
+    if parts.len() > 1 {
+        curves.extend(parts.into_iter().map(Some));
+    }
+    let mut out = Vec::new();
+    for part in curves {
+        for side in ["train", "validation"] {
+            let value = |e: &EpochLosses| {
+                let l = if side == "train" {
+                    &e.train
+                } else {
+                    e.validation.as_ref()?
+                };
+                match part {
+                    None => Some(l.total),
+                    Some(name) => l.parts.iter().find(|(n, _)| *n == name).map(|p| p.1),
+                }
+            };
+            let points = (history.iter())
+                .filter_map(|e| Some((e.epoch as f64, value(e)?)))
+                .collect();
+            out.push((
+                part.map_or(side.to_owned(), |p| format!("{side} {p}")),
+                points,
+            ));
+        }
+    }
+    out
 }
 
 /// About five round tick values (1, 2 or 5 times a power of ten apart) inside [lo, hi].

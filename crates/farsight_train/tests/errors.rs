@@ -1,9 +1,9 @@
 //! Bad input is refused before any training step, one error each that names what is wrong; the loss curve
-//! is a PNG with both series.
+//! is a PNG with both series and the loss's parts.
 
 use farsight_heading::{HeadingBins, HeadingTable, Intrinsics, Mount};
 use farsight_train::{
-    EpochLosses, Method, Samples, TrainError, TrainParams, loss_curve_png, predict, train,
+    EpochLosses, Losses, Method, Samples, TrainError, TrainParams, loss_curve_png, predict, train,
 };
 
 fn table(width: u32, height: u32) -> HeadingTable {
@@ -35,8 +35,17 @@ fn samples() -> Samples {
         heading_labels: (0..n * 24).map(|i| (i % 5) as f32 / 4.0).collect(),
         demonstrated_bin: vec![Some(3), None, Some(4), Some(2)],
         image_targets: Some(vec![0; n * 96]),
+        drive: vec!["a.bag".into(); n],
     }
 }
+
+/// DOS with no neighbours left out of the hinge: the 62° camera sees 4 of the 8 bins of 22.5°.
+const DOS: Method = Method::Dos {
+    rank_weight: 1.0,
+    margin: 0.1,
+    sigma_bins: 1.0,
+    exclude_bins: 0,
+};
 
 fn error(samples: &Samples, method: Method, params: &TrainParams) -> String {
     train(samples, &table(12, 8), &method, params, None, &mut |_| {})
@@ -111,10 +120,27 @@ fn each_bad_input_gives_one_clear_error() {
         "image target of sample 1, pixel 4 is 255: expected 0 or 1"
     );
     let mut s = samples();
+    s.drive.pop();
+    assert_eq!(error(&s, Method::OURS, &ok), "drives: 3 values, expected 4");
+    let mut s = samples();
     s.demonstrated_bin[2] = Some(8);
     assert_eq!(
-        error(&s, Method::DOS, &ok),
+        error(&s, DOS, &ok),
         "demonstrated bin 8 of sample 2: there are 8 bins"
+    );
+    assert_eq!(
+        error(&samples(), Method::DOS, &ok),
+        "exclude_bins = 3: expected a value that leaves each bin in view a rival further away"
+    );
+    let flat = Method::Dos {
+        rank_weight: 1.0,
+        margin: 0.1,
+        sigma_bins: 0.0,
+        exclude_bins: 0,
+    };
+    assert_eq!(
+        error(&samples(), flat, &ok),
+        "sigma_bins = 0: expected a finite value > 0"
     );
     assert_eq!(
         error(&samples(), Method::Lrn { pos_weight: 0.0 }, &ok),
@@ -135,29 +161,14 @@ fn each_bad_input_gives_one_clear_error() {
     );
 
     // DOS skips the sample without a demonstration and says so; with none left there is nothing to train.
-    let trained = train(
-        &samples(),
-        &table(12, 8),
-        &Method::DOS,
-        &ok,
-        None,
-        &mut |_| {},
-    )
-    .unwrap();
+    let trained = train(&samples(), &table(12, 8), &DOS, &ok, None, &mut |_| {}).unwrap();
     assert_eq!(trained.skipped, 1);
     let undemonstrated = Samples {
         demonstrated_bin: vec![None; 4],
         ..samples()
     };
     assert!(matches!(
-        train(
-            &undemonstrated,
-            &table(12, 8),
-            &Method::DOS,
-            &ok,
-            None,
-            &mut |_| {}
-        ),
+        train(&undemonstrated, &table(12, 8), &DOS, &ok, None, &mut |_| {}),
         Err(TrainError::NoTrainingSamples { skipped: 4, .. })
     ));
 
@@ -177,12 +188,16 @@ fn each_bad_input_gives_one_clear_error() {
 }
 
 #[test]
-fn the_loss_curve_is_a_png_with_both_series() {
+fn the_loss_curve_is_a_png_with_both_series_and_the_parts() {
+    let losses = |total: f32| Losses {
+        total,
+        parts: vec![("emd", 0.7 * total), ("regulariser", 0.3 * total)],
+    };
     let history: Vec<EpochLosses> = (1..=12)
         .map(|epoch| EpochLosses {
             epoch,
-            train: 1e-3 / epoch as f32,
-            validation: Some(1.2e-3 / (epoch as f32).sqrt()),
+            train: losses(1e-3 / epoch as f32),
+            validation: Some(losses(1.2e-3 / (epoch as f32).sqrt())),
             seconds: 1.0,
         })
         .collect();
@@ -194,6 +209,14 @@ fn the_loss_curve_is_a_png_with_both_series() {
     let count = |rgb: [u8; 3]| img.pixels().filter(|p| p.0 == rgb).count();
     assert!(count([31, 119, 180]) > 500, "the training curve is drawn");
     assert!(count([255, 127, 14]) > 500, "the validation curve is drawn");
+    for (rgb, what) in [
+        ([44, 160, 44], "training EMD"),
+        ([214, 39, 40], "validation EMD"),
+        ([148, 103, 189], "training regulariser"),
+        ([140, 86, 75], "validation regulariser"),
+    ] {
+        assert!(count(rgb) > 500, "the {what} curve is drawn");
+    }
     assert!(count([0, 0, 0]) > 1000, "axes and text are drawn");
     assert_eq!(
         loss_curve_png(&[], "ours", &path).unwrap_err().to_string(),

@@ -1,10 +1,10 @@
 //! Each method learns a synthetic problem whose answer is known: channel 0 of the features marks a few "good"
-//! columns of the image. Ours and DOS must score the headings of those columns above the others, LRN must
-//! light their pixels; all judged on samples the training never saw. Also: the same seed gives the same
-//! weights, another seed others.
+//! columns of the image. Ours and DOS must score the headings of those columns above the others (which a
+//! constant output does not), LRN must light their pixels; all judged on samples the training never saw.
+//! Also: the same seed gives the same weights, another seed others.
 
 use farsight_heading::{HeadingBins, HeadingTable, Intrinsics, Mount};
-use farsight_train::{Method, Samples, TrainParams, Trained, predict, train};
+use farsight_train::{Decoder, Method, Samples, TrainParams, Trained, predict, train};
 use rand::{RngExt, SeedableRng, rngs::ChaCha8Rng};
 
 const C: usize = 6;
@@ -136,19 +136,20 @@ fn fit(method: Method, widths: std::ops::RangeInclusive<usize>) -> Trained {
         h[0],
         h.last().unwrap()
     );
-    assert!(h.last().unwrap().validation.unwrap() < h[0].validation.unwrap());
+    let validation = |e: &farsight_train::EpochLosses| e.validation.as_ref().unwrap().total;
+    assert!(validation(h.last().unwrap()) < validation(&h[0]));
     trained
 }
 
 /// Mean A over the bins wholly inside good columns and over those wholly outside, and the share of test
 /// samples whose best bin is a good one.
 fn heading_separation(
-    trained: &Trained,
+    decoder: &Decoder,
     widths: std::ops::RangeInclusive<usize>,
 ) -> (f32, f32, f32) {
     let table = table();
     let (test, _) = problem(40, 99, widths);
-    let p = predict(&trained.decoder, &test.features, C, H, W).unwrap();
+    let p = predict(decoder, &test.features, C, H, W).unwrap();
     let (mut good, mut bad, mut hits) = (Vec::new(), Vec::new(), 0);
     for (i, heatmap) in p.chunks(16 * W * H).enumerate() {
         let a = table.fold(heatmap);
@@ -176,7 +177,7 @@ fn heading_separation(
 #[test]
 fn ours_scores_the_headings_of_the_good_columns_highest() {
     let trained = fit(Method::OURS, 2..=3);
-    let (good, bad, hits) = heading_separation(&trained, 2..=3);
+    let (good, bad, hits) = heading_separation(&trained.decoder, 2..=3);
     eprintln!("ours: mean A good {good:.3}, elsewhere {bad:.3}, argmax good in {hits:.2}");
     assert!(good > 3.0 * bad, "good bins {good} vs others {bad}");
     assert!(
@@ -189,13 +190,19 @@ fn ours_scores_the_headings_of_the_good_columns_highest() {
 fn dos_scores_the_demonstrated_heading_highest() {
     let trained = fit(Method::DOS, 1..=1);
     assert_eq!(trained.skipped, 0);
-    let (good, bad, hits) = heading_separation(&trained, 1..=1);
+    let (good, bad, hits) = heading_separation(&trained.decoder, 1..=1);
     eprintln!("dos: mean A good {good:.3}, elsewhere {bad:.3}, argmax good in {hits:.2}");
     assert!(good > bad + 0.3, "good bins {good} vs others {bad}");
     assert!(
         hits >= 0.9,
         "the best bin is a good one in {hits} of the test samples"
     );
+
+    // A constant output (the last layer's bias alone), where the old DOS loss settled, fails both.
+    let mut constant = trained.decoder.clone();
+    constant.convs[2].weight.fill(0.0);
+    let (good, bad, hits) = heading_separation(&constant, 1..=1);
+    assert!(good <= bad + 0.3 && hits < 0.9, "{good} {bad} {hits}");
 }
 
 #[test]

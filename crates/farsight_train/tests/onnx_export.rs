@@ -141,13 +141,21 @@ fn onnx_checker_accepts_the_checkpoint_and_its_metadata_says_how_it_was_trained(
             .unwrap();
     assert_eq!(json["history"].as_array().unwrap().len(), 3);
     assert_eq!(json["best_epoch"], training.best_epoch);
+    let validation = |e: &farsight_train::EpochLosses| e.validation.as_ref().unwrap().total;
     let best = trained
         .history
         .iter()
-        .min_by(|a, b| a.validation.unwrap().total_cmp(&b.validation.unwrap()))
+        .min_by(|a, b| validation(a).total_cmp(&validation(b)))
         .unwrap();
     assert_eq!(best.epoch, training.best_epoch);
-    assert_eq!(Some(best.validation.unwrap()), training.validation_loss);
+    assert_eq!(Some(validation(best)), training.validation_loss);
+    // The history holds ours' two parts, which add up to the loss.
+    let parts = &json["history"][0]["validation"];
+    let sum = parts["emd"].as_f64().unwrap() + parts["regulariser"].as_f64().unwrap();
+    assert!(
+        (sum - parts["total"].as_f64().unwrap()).abs() <= 1e-6 * sum,
+        "{parts}"
+    );
 
     let check = "import sys, onnx\nm = onnx.load(sys.argv[1])\nonnx.checker.check_model(m, full_check=True)\n\
                  meta = {p.key: p.value for p in m.metadata_props}\n\

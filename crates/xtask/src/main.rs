@@ -44,8 +44,9 @@ enum Task {
         #[arg(long, default_value = "data")]
         out: PathBuf,
     },
-    /// Train ours, DOS and LRN on the training split of `cargo xtask dataset` and evaluate them and NFE on
-    /// the held-out splits: DATA/models/<method>/, DATA/eval/tables.md, metrics.json and charts.
+    /// Sweep λ_reg, train LRN, DOS, ours and ours-oracle on the training split of `cargo xtask dataset`, and
+    /// evaluate them and NFE on the held-out splits: DATA/models/<name>/, DATA/eval/tables.md, metrics.json
+    /// and charts; the README's result tables and docs/img/eval_*.png are rewritten from them.
     Evaluate {
         #[arg(long, default_value = "data")]
         out: PathBuf,
