@@ -98,7 +98,9 @@ struct WorldTruth {
     truth: Layer,
     pixel_m: f64,
     camera_mount: Pose,
-    goals: HashMap<PathBuf, [f64; 2]>,
+    /// Each drive's goal by its bag's folder name: drives.json and the index may name the bags by other
+    /// paths (relative or absolute, or the folder moved since), but a drive's folder name is its own.
+    goals: HashMap<std::ffi::OsString, [f64; 2]>,
 }
 
 impl WorldTruth {
@@ -127,7 +129,10 @@ impl WorldTruth {
             truth,
             pixel_m: 0.5 * (gx + gy),
             camera_mount: Pose::new(x, y, z, roll, pitch, yaw),
-            goals: drives.into_iter().map(|d| (d.bag, d.drive.goal)).collect(),
+            goals: drives
+                .into_iter()
+                .filter_map(|d| Some((d.bag.file_name()?.to_owned(), d.drive.goal)))
+                .collect(),
         })
     }
 
@@ -310,7 +315,12 @@ impl EvalCommand {
 
             // The goal-conditioned task: the privileged path to the drive's goal, when it is beyond 2H.
             let start = world.grid_point([pose.x, pose.y]);
-            let goal = match world.goals.get(&row.bag).copied() {
+            let goal = match row
+                .bag
+                .file_name()
+                .and_then(|n| world.goals.get(n))
+                .copied()
+            {
                 Some(g) if (g[0] - pose.x).hypot(g[1] - pose.y) > 2.0 * self.horizon => {
                     if !to_goal.contains_key(&row.bag) {
                         let [x, y] = world.grid_point(g);

@@ -53,8 +53,8 @@ pub const SPLITS: [Split; 3] = [
 
 /// Straight distance from a drive's start to its goal [m]: long enough to leave the trail network's
 /// obvious branches behind, short enough for ~1 min drives.
-const MIN_DISTANCE_M: &str = "100";
-const MAX_DISTANCE_M: &str = "200";
+pub const MIN_DISTANCE_M: &str = "100";
+pub const MAX_DISTANCE_M: &str = "200";
 
 /// Goals on a circle of this radius: R ≫ H = 20 m, inside the 512 m worlds.
 const RADIUS_M: &str = "150";
@@ -76,7 +76,7 @@ pub fn datasets(out: &Path, split: &Split, labels: &str) -> Vec<PathBuf> {
         .collect()
 }
 
-fn world_dir(out: &Path, split: &Split, seed: u64) -> PathBuf {
+pub fn world_dir(out: &Path, split: &Split, seed: u64) -> PathBuf {
     out.join(split.name).join(format!("world_{seed}"))
 }
 
@@ -90,20 +90,23 @@ pub fn build(out: &Path, farsight: &Path, ort: &Path) -> Result<()> {
     Ok(())
 }
 
+/// `farsight ARGS` unless `done` exists (so that an interrupted run resumes).
+pub fn step(farsight: &Path, ort: &Path, done: &Path, args: &[&str]) -> Result<()> {
+    if done.exists() {
+        eprintln!("xtask: {} exists", done.display());
+        return Ok(());
+    }
+    let mut command = Command::new(farsight);
+    command
+        .current_dir(root())
+        .env("ORT_DYLIB_PATH", ort)
+        .args(args);
+    run(&mut command)
+}
+
 fn world(out: &Path, farsight: &Path, ort: &Path, split: &Split, seed: u64) -> Result<()> {
     let dir = world_dir(out, split, seed);
-    let step = |done: &Path, args: &[&str]| -> Result<()> {
-        if done.exists() {
-            eprintln!("xtask: {} exists", done.display());
-            return Ok(());
-        }
-        let mut command = Command::new(farsight);
-        command
-            .current_dir(root())
-            .env("ORT_DYLIB_PATH", ort)
-            .args(args);
-        run(&mut command)
-    };
+    let step = |done: &Path, args: &[&str]| step(farsight, ort, done, args);
     let s = |p: &Path| p.display().to_string();
     let seed_text = seed.to_string();
     let drives = split.drives.to_string();
@@ -247,6 +250,10 @@ pub const MODELS: [(&str, &str, &str); 4] = [
     ("Ours-oracle", "ours", ORACLE_LABELS),
 ];
 
+/// affordance_head's default decoder (params/affordance_head.yaml), replaced by the chosen ours.
+const DEFAULT_DECODER: &str =
+    "crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx";
+
 /// λ_reg of eq. 9 tried for ours; the one with the lowest validation EMD (held-out training drives, never the
 /// test worlds) is used for ours and ours-oracle.
 const LAMBDA_SWEEP: [&str; 3] = ["0", "1e-7", "1e-6"];
@@ -288,6 +295,13 @@ pub fn evaluate(out: &Path, farsight: &Path, ort: &Path, epochs: usize) -> Resul
         }
     }
     let (_, lambda) = best.context("an empty λ_reg sweep")?;
+    // The chosen ours is the graph's default decoder, and its loss curve the README's.
+    let chosen = out.join("models").join(format!("ours_lambda_{lambda}"));
+    std::fs::copy(chosen.join("decoder.onnx"), root().join(DEFAULT_DECODER))?;
+    std::fs::copy(
+        chosen.join("loss_curve.png"),
+        root().join("docs/img/train_loss_ours.png"),
+    )?;
     sweep += &format!("\nChosen: λ_reg = {lambda} (lowest validation EMD).\n");
     std::fs::create_dir_all(out.join("eval"))?;
     std::fs::write(out.join("eval").join("lambda_sweep.md"), &sweep)?;
@@ -385,7 +399,7 @@ fn best_validation_emd(history: &Path) -> Result<(f64, u64)> {
 }
 
 /// `text` in place of what stands between `<!-- NAME -->` and `<!-- /NAME -->`.
-fn replace_between(document: &str, name: &str, text: &str) -> Result<String> {
+pub fn replace_between(document: &str, name: &str, text: &str) -> Result<String> {
     let (open, close) = (format!("<!-- {name} -->"), format!("<!-- /{name} -->"));
     let (Some(start), Some(end)) = (document.find(&open), document.find(&close)) else {
         anyhow::bail!("README.md lacks the markers {open} … {close}");

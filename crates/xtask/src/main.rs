@@ -8,6 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
+mod ablation;
 mod dataset;
 
 #[derive(Parser)]
@@ -52,6 +53,12 @@ enum Task {
         out: PathBuf,
         #[arg(long, default_value_t = 10)]
         epochs: usize,
+    },
+    /// Score variants of a training world's prior against its truth (lethal classifier off, twice the
+    /// drives, half-size VFM patches): DATA/eval/prior_ablation.md and the README's table.
+    PriorAblation {
+        #[arg(long, default_value = "data")]
+        out: PathBuf,
     },
 }
 
@@ -398,6 +405,11 @@ fn main() -> Result<()> {
             let ort = setup()?;
             let farsight = build_farsight()?;
             dataset::build(&root().join(out), &farsight, &ort)
+        }
+        Task::PriorAblation { out } => {
+            let ort = setup()?;
+            let farsight = build_farsight()?;
+            ablation::prior_ablation(&root().join(out), &farsight, &ort)
         }
         Task::Evaluate { out, epochs } => {
             let ort = setup()?;
