@@ -33,24 +33,30 @@ struct Row {
     stamp_ns: i64,
 }
 
-fn frontier_bins(
-    dataset: &Path,
-) -> anyhow::Result<(HashMap<(PathBuf, i64), usize>, ndarray::Array3<f32>)> {
+/// A dataset's labels and each image's row in them, by bag and stamp.
+struct Labelled {
+    rows: HashMap<(PathBuf, i64), usize>,
+    labels: ndarray::Array3<f32>,
+}
+
+fn read_labelled(dataset: &Path) -> anyhow::Result<Labelled> {
     let rows: Vec<Row> = read_index(dataset)?;
     let labels: ndarray::Array3<f32> = ndarray_npy::read_npy(dataset.join("labels.npy"))
         .with_context(|| format!("{}/labels.npy", dataset.display()))?;
-    Ok((
-        rows.into_iter()
-            .map(|r| ((r.bag, r.stamp_ns), r.row))
-            .collect(),
-        labels,
-    ))
+    let rows = rows
+        .into_iter()
+        .map(|r| ((r.bag, r.stamp_ns), r.row))
+        .collect();
+    Ok(Labelled { rows, labels })
 }
 
 impl CompareLabelsCommand {
     pub fn run(self) -> anyhow::Result<()> {
-        let (rows, labels) = frontier_bins(&self.dataset)?;
-        let (reference_rows, reference) = frontier_bins(&self.reference)?;
+        let Labelled { rows, labels } = read_labelled(&self.dataset)?;
+        let Labelled {
+            rows: reference_rows,
+            labels: reference,
+        } = read_labelled(&self.reference)?;
         if labels.shape()[2] != reference.shape()[2] {
             bail!(
                 "{} bins against {} in the reference",

@@ -32,8 +32,9 @@ use crate::features::{CameraFile, DatasetInfo, FeatureCache, read_index, read_js
 use crate::prior::read_satellite;
 use crate::progress::bar;
 
-/// Goal-conditioned columns without a decoder: driving at the goal, and the true frontiers.
-const BASELINES: [&str; 2] = ["NFE", "True A*"];
+/// Goal-conditioned columns without a decoder: driving at the goal; the selection fed with the true labels
+/// A*_k = P_k·C*_k; and with the true P_k alone, which picks the true frontier nearest the goal heading.
+const BASELINES: [&str; 3] = ["NFE", "True A*", "True P"];
 
 /// Evaluate decoders against the simulator's ground truth: Markdown tables, JSON and PNG charts
 #[derive(Debug, Args)]
@@ -309,6 +310,16 @@ impl EvalCommand {
                 continue;
             };
             let frontier: Vec<bool> = truth.labels.frontier.iter().map(|&p| p > 0.0).collect();
+            // P_k as scores, NaN outside the view as affordance_head's are.
+            let true_frontiers: Vec<f32> = (0..bins.count)
+                .map(|b| {
+                    if visible[b] {
+                        truth.labels.frontier[b]
+                    } else {
+                        f32::NAN
+                    }
+                })
+                .collect();
             let vehicle = pose_on_ground(&world, pose.x, pose.y, pose.yaw)?;
             let mask = self.mask(&world, &hit_camera, &truth, &label_params.rule, &vehicle);
             let map = feature_map(&cache, features.slice(ndarray::s![row.row, .., .., ..]));
@@ -383,12 +394,13 @@ impl EvalCommand {
             }
             tally.samples += 1;
             if let Some(goal) = &goal {
-                // NFE heads for the goal; the true frontiers (A*_k of the true map) are the selection rule's
-                // upper bound: what V_k = A_k·D_k chooses when A is right.
+                // NFE heads for the goal; the true labels are the selection rule's upper bound: what
+                // V_k = A_k·D_k chooses when A is right, with and without the paths' traversability C*.
                 outcomes.push(judge(goal, goal.1));
-                let (_, k) =
-                    frontier_values(&layout, &truth.labels.affordance, goal.1, self.goal_sigma);
-                outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
+                for truth_scores in [&truth.labels.affordance, &true_frontiers] {
+                    let (_, k) = frontier_values(&layout, truth_scores, goal.1, self.goal_sigma);
+                    outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
+                }
                 tally.add_outcomes(&outcomes);
             }
         }
