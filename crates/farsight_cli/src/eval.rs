@@ -346,28 +346,25 @@ impl EvalCommand {
                         }
                         to_goal.insert(row.bag.clone(), times.ok());
                     }
-                    to_goal[&row.bag]
-                        .as_ref()
-                        .and_then(|times| {
-                            times
-                                .trace(Point {
-                                    x: start[0],
-                                    y: start[1],
-                                })
-                                .ok()
-                        })
-                        .map(|p| p.iter().rev().map(|q| [q.x, q.y]).collect::<Vec<_>>())
-                        .and_then(|global| {
+                    to_goal[&row.bag].as_ref().and_then(|times| {
+                        let global = times.trace(Point {
+                            x: start[0],
+                            y: start[1],
+                        });
+                        let global = global.ok()?.iter().rev().map(|q| [q.x, q.y]).collect();
+                        let task =
                             GoalTask::new(&grid, &world.truth.data, start, global, self.horizon)
-                                .ok()
-                        })
-                        .map(|task| (task, wrap((g[1] - pose.y).atan2(g[0] - pose.x) - pose.yaw)))
+                                .ok()?;
+                        let heading = wrap((g[1] - pose.y).atan2(g[0] - pose.x) - pose.yaw);
+                        Some((task, heading, times))
+                    })
                 }
                 _ => None,
             };
             // Headings in base_link; the task's grid has y southwards, so they turn the other way there.
-            let judge =
-                |(task, _): &(GoalTask, f64), heading: f64| task.judge(-(pose.yaw + heading));
+            let judge = |(task, _, to_goal): &(GoalTask, f64, &TravelTime), heading: f64| {
+                task.judge(-(pose.yaw + heading), to_goal)
+            };
 
             let mut outcomes = Vec::with_capacity(heads.len() + 1);
             for (head, method) in heads.iter_mut().zip(&mut tally.methods) {

@@ -275,11 +275,15 @@ fn register_features_fit_and_label_a_simulated_drive() {
         let a = labels.slice(ndarray::s![row, 0, ..]);
         let seen = a.iter().filter(|v| v.is_finite()).count();
         assert!((58..=61).contains(&seen), "{seen} bins in view");
+        // The last image is 20 m from the satellite image's east edge: ahead is unknown (lethal to the
+        // planner) and the paths to the side leave the model's ±41.6° (the whole camera's ±45° caught one).
         assert!(
-            labels
-                .slice(ndarray::s![row, 1, ..])
-                .iter()
-                .any(|&p| p == 1.0)
+            row == 15
+                || labels
+                    .slice(ndarray::s![row, 1, ..])
+                    .iter()
+                    .any(|&p| p == 1.0),
+            "sample {row}: no frontier ({line})"
         );
         // Driving straight east while facing east: the demonstration is straight ahead.
         if row < 12 {

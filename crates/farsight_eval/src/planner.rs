@@ -45,6 +45,9 @@ pub struct LocalPlan {
     /// The target's heading from the start: the requested heading as given, or the rim cell's (in (−π, π]).
     pub heading: f64,
     pub choice: TargetChoice,
+    /// The path's cost: Fast Marching's arrival time where the trace begins (∫ ds / traversability, in
+    /// metres of fully traversable ground; the last 1.5 cells out to the circle are not counted).
+    pub cost: f64,
 }
 
 /// How far inside the circle (in cells) a plan's trace begins, on the ray at its heading: the four cells around
@@ -192,6 +195,7 @@ impl LocalPlanner {
             y: approach[1] - origin[1],
         })?;
         let target = self.disc.on_circle(heading);
+        let cost = self.time_at(approach).unwrap_or(f64::INFINITY);
         let mut path: Vec<[f64; 2]> = traced
             .iter()
             .map(|p| [p.x + origin[0], p.y + origin[1]])
@@ -202,6 +206,7 @@ impl LocalPlanner {
             target,
             heading,
             choice,
+            cost,
         })
     }
 
@@ -221,6 +226,12 @@ impl LocalPlanner {
 
     /// Whether the cell nearest to `p` (metres) is reached; `None` if that cell is not in the disc.
     fn reached(&self, p: [f64; 2]) -> Option<bool> {
+        self.time_at(p).map(f64::is_finite)
+    }
+
+    /// The arrival time at the cell nearest to `p` (metres; infinite where not reached); `None` if that cell is
+    /// not in the disc.
+    fn time_at(&self, p: [f64; 2]) -> Option<f64> {
         let dx = self.disc.cell_size;
         let (col, row) = ((p[0] / dx).round(), (p[1] / dx).round());
         if col < 0.0 || row < 0.0 {
@@ -233,7 +244,7 @@ impl LocalPlanner {
             row.checked_sub(self.corner.1)?,
         );
         (c < grid.width() && r < grid.height() && self.disc.contains(col, row))
-            .then(|| self.times.times()[r * grid.width() + c].is_finite())
+            .then(|| self.times.times()[r * grid.width() + c])
     }
 }
 

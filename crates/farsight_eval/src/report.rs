@@ -115,7 +115,11 @@ impl Report {
                     .map(|p| Summary::of(&p.iter().map(f).collect::<Vec<_>>()))
                     .collect()
             };
-            let (errors, mhd) = (paired(|o| o.heading_error), paired(|o| o.mhd));
+            let (errors, mhd, regret) = (
+                paired(|o| o.heading_error),
+                paired(|o| o.mhd),
+                paired(|o| o.regret),
+            );
             let means =
                 |s: &[Option<Summary>]| s.iter().map(|s| s.map(|s| s.mean)).collect::<Vec<_>>();
             let group = format!("{split} - goal-conditioned");
@@ -126,7 +130,8 @@ impl Report {
                     Better::Lower,
                     &means(&errors),
                 )?
-                .push(&group, "MHD [m]", Better::Lower, &means(&mhd))?;
+                .push(&group, "MHD [m]", Better::Lower, &means(&mhd))?
+                .push(&group, "Regret [m]", Better::Lower, &means(&regret))?;
 
             let mut per_method = serde_json::Map::new();
             for (i, name) in with_nfe.iter().enumerate() {
@@ -134,6 +139,7 @@ impl Report {
                     "goal_conditioned_outcomes": tally.outcomes[i],
                     "heading_error_rad": errors[i].map(summary),
                     "mhd_m": mhd[i].map(summary),
+                    "regret_m": regret[i].map(summary),
                 });
                 if i < models.len() {
                     entry["pixels"] = pixels[i].json();
@@ -295,6 +301,7 @@ mod tests {
                     Some(PathOutcome {
                         heading_error: e,
                         mhd: 2.0 * e,
+                        regret: 3.0 * e,
                     })
                 };
                 let all: Vec<_> = (0..=MODELS.len())

@@ -290,6 +290,7 @@ mod tests {
             Some(PathOutcome {
                 heading_error: e,
                 mhd: 10.0 * e,
+                regret: 5.0 * e,
             })
         };
         split.add_outcomes(&[o(0.1), o(0.2), o(0.3)]);
