@@ -102,16 +102,17 @@ mod tests {
         let ahead = task.judge(0.0, &to_goal).unwrap();
         assert!(ahead.heading_error < 0.02, "{ahead:?}");
         assert!(ahead.mhd < 0.3, "{ahead:?}");
-        // Straight at the goal costs nothing beyond the 1.5 uncounted cells and first-order error.
-        assert!(ahead.regret.abs() < 1.5, "{ahead:?}");
+        // Straight at the goal costs nothing but the plan's uncounted last 1.5 cells and the rounding of its
+        // start to a cell: up to 2 m less, the same for every heading.
+        assert!(ahead.regret.abs() < 2.0, "{ahead:?}");
         let behind = task.judge(std::f64::consts::PI, &to_goal).unwrap();
         assert!(
             (behind.heading_error - std::f64::consts::PI).abs() < 0.02,
             "{behind:?}"
         );
         assert!(behind.mhd > 4.0, "{behind:?}");
-        // 10 m away and 20 m back: the detour costs twice the radius.
-        assert!((behind.regret - 20.0).abs() < 1.5, "{behind:?}");
+        // 10 m away and 20 m back: the detour costs twice the radius (less the same uncounted part).
+        assert!((behind.regret - 20.0).abs() < 2.0, "{behind:?}");
         // A global path that never leaves the disc has no heading error.
         let short = GoalTask::new(&grid, &open, start, vec![start, [25.0, 20.0]], 10.0).unwrap();
         assert_eq!(short.judge(0.0, &to_goal), None);
