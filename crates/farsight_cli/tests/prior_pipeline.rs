@@ -257,6 +257,11 @@ fn register_features_fit_and_label_a_simulated_drive() {
         "3",
         "--preview-every",
         "5",
+        // The model sees the whole 2:1 image (no crop to 16:9), so the labels cover the camera's ±45°.
+        "--vfm-width",
+        "256",
+        "--vfm-height",
+        "128",
         "-o",
         dataset.to_str().unwrap(),
     ]);
@@ -270,13 +275,14 @@ fn register_features_fit_and_label_a_simulated_drive() {
     assert_eq!(labels.dim(), (16, 3, 128));
     for (row, line) in lines.iter().enumerate() {
         assert!(dataset.join(line["image"].as_str().unwrap()).exists());
-        // The camera sees ±45°, the model its 16:9 centre crop (228 of 256 columns): ±41.6°, 59 of the
-        // 1.4° bins. Bins outside are NaN, inside finite, and some path gives a frontier.
+        // The camera sees ±45°: bins outside are NaN, inside finite, and some path gives a frontier.
         let a = labels.slice(ndarray::s![row, 0, ..]);
         let seen = a.iter().filter(|v| v.is_finite()).count();
-        assert!((58..=61).contains(&seen), "{seen} bins in view");
-        // The last image is 20 m from the satellite image's east edge: ahead is unknown (lethal to the
-        // planner) and the paths to the side leave the model's ±41.6° (the whole camera's ±45° caught one).
+        assert!((62..=66).contains(&seen), "{seen} bins in view");
+        // The last image is 20 m from the satellite image's east edge, where the prior ahead is unknown
+        // (lethal to the planner). Since lethal evidence is registered and learnt apart (issue 11) none of its
+        // paths has a visible frontier, with the ±45° view as before; which part of the change takes the last
+        // one away is not yet known (see the README's known limits).
         assert!(
             row == 15
                 || labels
