@@ -7,7 +7,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::dataset::{MAX_DISTANCE_M, MIN_DISTANCE_M, SPLITS, replace_between, step, world_dir};
+use crate::dataset::{
+    MAX_DISTANCE_M, MIN_DISTANCE_M, SPLITS, register_args, replace_between, step, world_dir,
+};
 use crate::root;
 
 /// The training world the variants are built on.
@@ -82,14 +84,6 @@ pub fn prior_ablation(out: &Path, farsight: &Path, ort: &Path) -> Result<()> {
     step(&more.join("drives.json"), &record)?;
     let doubled = dir.join("twice_the_drives");
     let doubled_s = s(&doubled);
-    let mut register = vec![
-        "prior",
-        "register",
-        "--satellite",
-        &satellite,
-        "-o",
-        &doubled_s,
-    ];
     let bags: Vec<String> = (0..train.drives)
         .flat_map(|i| {
             [
@@ -99,10 +93,10 @@ pub fn prior_ablation(out: &Path, farsight: &Path, ort: &Path) -> Result<()> {
         })
         .map(|b| s(&b))
         .collect();
-    for bag in &bags {
-        register.extend(["--bag", bag]);
-    }
-    step(&doubled.join("registered.npy"), &register)?;
+    step(
+        &doubled.join("registered.npy"),
+        &register_args(&satellite, &doubled_s, &bags),
+    )?;
     copy(&base, &["features.npy", "features.json"], &doubled)?;
     fit(&doubled)?;
 

@@ -104,6 +104,15 @@ pub fn step(farsight: &Path, ort: &Path, done: &Path, args: &[&str]) -> Result<(
     run(&mut command)
 }
 
+/// `farsight prior register` of `bags` on `satellite` into `out`.
+pub fn register_args<'a>(satellite: &'a str, out: &'a str, bags: &'a [String]) -> Vec<&'a str> {
+    let mut args = vec!["prior", "register", "--satellite", satellite, "-o", out];
+    for bag in bags {
+        args.extend(["--bag", bag.as_str()]);
+    }
+    args
+}
+
 fn world(out: &Path, farsight: &Path, ort: &Path, split: &Split, seed: u64) -> Result<()> {
     let dir = world_dir(out, split, seed);
     let step = |done: &Path, args: &[&str]| step(farsight, ort, done, args);
@@ -143,18 +152,10 @@ fn world(out: &Path, farsight: &Path, ort: &Path, split: &Split, seed: u64) -> R
     let bags: Vec<String> = (0..split.drives)
         .map(|i| s(&dir.join(format!("drive_{i:02}"))))
         .collect();
-    let mut register = vec![
-        "prior",
-        "register",
-        "--satellite",
-        &satellite,
-        "-o",
-        &prior_s,
-    ];
-    for bag in &bags {
-        register.extend(["--bag", bag]);
-    }
-    step(&prior.join("registered.npy"), &register)?;
+    step(
+        &prior.join("registered.npy"),
+        &register_args(&satellite, &prior_s, &bags),
+    )?;
     step(
         &prior.join("features.npy"),
         &[
