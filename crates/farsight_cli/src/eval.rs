@@ -33,8 +33,10 @@ use crate::prior::read_satellite;
 use crate::progress::bar;
 
 /// Goal-conditioned columns without a decoder: driving at the goal; the selection fed with the true labels
-/// A*_k = P_k·C*_k; and with the true P_k alone, which picks the true frontier nearest the goal heading.
-const BASELINES: [&str; 3] = ["NFE", "True A*", "True P"];
+/// A*_k = P_k·C*_k; with the true P_k alone, which picks the true frontier nearest the goal heading; and the
+/// true frontier with the least true regret (what choosing among the true frontiers can at best achieve); and
+/// the heading in view with the least true regret, the bound of every rule that chooses among the camera's bins.
+const BASELINES: [&str; 5] = ["NFE", "True A*", "True P", "Best frontier", "Best in view"];
 
 /// Evaluate decoders against the simulator's ground truth: Markdown tables, JSON and PNG charts
 #[derive(Debug, Args)]
@@ -398,7 +400,23 @@ impl EvalCommand {
                     let (_, k) = frontier_values(&layout, truth_scores, goal.1, self.goal_sigma);
                     outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
                 }
-                tally.add_outcomes(&outcomes);
+                let least_regret = |bins: &mut dyn Iterator<Item = usize>| {
+                    bins.filter_map(|b| judge(goal, layout.centre(b)))
+                        .min_by(|a, b| a.regret.total_cmp(&b.regret))
+                };
+                // Without a true frontier in view, as True P, at the goal.
+                outcomes.push(
+                    least_regret(&mut (0..bins.count).filter(|&b| frontier[b]))
+                        .or_else(|| judge(goal, goal.1)),
+                );
+                outcomes.push(least_regret(&mut (0..bins.count).filter(|&b| visible[b])));
+                let in_view: Vec<f64> = (0..bins.count)
+                    .filter(|&b| visible[b])
+                    .map(|b| layout.centre(b))
+                    .collect();
+                let half_bin = 0.5 * f64::from(layout.angle_increment);
+                let goal_in_view = in_view.iter().any(|&h| (h - goal.1).abs() <= half_bin);
+                tally.add_outcomes(&outcomes, goal_in_view);
             }
         }
         progress.finish_and_clear();

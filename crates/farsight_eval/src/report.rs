@@ -132,6 +132,35 @@ impl Report {
                 )?
                 .push(&group, "MHD [m]", Better::Lower, &means(&mhd))?
                 .push(&group, "Regret [m]", Better::Lower, &means(&regret))?;
+            // A rule that chooses among the bins in view cannot head for a goal outside the view, while NFE
+            // does: the two cases apart.
+            let views =
+                [("goal in view", true), ("goal out of view", false)].map(|(view, wanted)| {
+                    let subset = |f: fn(&PathOutcome) -> f64| -> Vec<Option<Summary>> {
+                        let values = |p: &Vec<PathOutcome>| -> Vec<f64> {
+                            p.iter()
+                                .zip(&tally.goal_in_view)
+                                .filter(|&(_, &in_view)| in_view == wanted)
+                                .map(|(o, _)| f(o))
+                                .collect()
+                        };
+                        tally
+                            .paired
+                            .iter()
+                            .map(|p| Summary::of(&values(p)))
+                            .collect()
+                    };
+                    let n = tally.goal_in_view.iter().filter(|&&v| v == wanted).count();
+                    (view, n, subset(|o| o.heading_error), subset(|o| o.regret))
+                });
+            for (view, n, errors, regret) in &views {
+                if *n > 0 {
+                    let group = format!("{split} - {view} ({n})");
+                    heading
+                        .push(&group, "Heading error [rad]", Better::Lower, &means(errors))?
+                        .push(&group, "Regret [m]", Better::Lower, &means(regret))?;
+                }
+            }
 
             let mut per_method = serde_json::Map::new();
             for (i, name) in with_nfe.iter().enumerate() {
@@ -141,6 +170,12 @@ impl Report {
                     "mhd_m": mhd[i].map(summary),
                     "regret_m": regret[i].map(summary),
                 });
+                for (view, _, errors, regret) in &views {
+                    entry[view.replace(' ', "_")] = json!({
+                        "heading_error_rad": errors[i].map(summary),
+                        "regret_m": regret[i].map(summary),
+                    });
+                }
                 if i < models.len() {
                     entry["pixels"] = pixels[i].json();
                     entry["far_pixels"] = far[i].json();
@@ -155,6 +190,7 @@ impl Report {
                     "samples": tally.samples,
                     "goal_conditioned_samples": tally.goal_samples,
                     "paired_samples": tally.paired[0].len(),
+                    "paired_goal_in_view": views[0].1,
                     "methods": per_method,
                 }),
             );
@@ -307,11 +343,14 @@ mod tests {
                 let all: Vec<_> = (0..=MODELS.len())
                     .map(|m| outcome(0.1 * m as f64))
                     .collect();
-                tally.add_outcomes(&all);
-                tally.add_outcomes(&all);
+                tally.add_outcomes(&all, true);
+                tally.add_outcomes(&all, true);
+                let mut out_of_view = all.clone();
+                out_of_view[0] = outcome(1.0);
+                tally.add_outcomes(&out_of_view, false);
                 let mut one_missing = all.clone();
                 one_missing[1] = None;
-                tally.add_outcomes(&one_missing);
+                tally.add_outcomes(&one_missing, true);
                 (name.to_owned(), tally)
             })
             .collect()
@@ -334,17 +373,24 @@ mod tests {
             "| similar - classification | F1 ↑ | **1.00** | 0.00 | 0.00 | 0.00 | 0.00 | 0.00 | -- |",
             "|  | Recall (±2 bins) ↑ | **1.00** | **1.00** | **1.00** | 0.00 | 0.00 | 0.00 | -- |",
             "|  | Base rate | 0.08 | 0.08 | 0.08 | 0.08 | 0.08 | 0.08 | -- |",
-            "| OOD - goal-conditioned | Heading error [rad] ↓ | **0.00** | 0.10 | 0.20 | 0.30 | 0.40 | 0.50 | 0.60 |",
+            "| OOD - goal-conditioned | Heading error [rad] ↓ | 0.33 | **0.10** | 0.20 | 0.30 | 0.40 | 0.50 | 0.60 |",
+            "| OOD - goal in view (2) | Heading error [rad] ↓ | **0.00** | 0.10 | 0.20 | 0.30 | 0.40 | 0.50 | 0.60 |",
+            "| OOD - goal out of view (1) | Heading error [rad] ↓ | 1.00 | **0.10** | 0.20 | 0.30 | 0.40 | 0.50 | 0.60 |",
+            "|  | Regret [m] ↓ | 3.00 | **0.30** | 0.60 | 0.90 | 1.20 | 1.50 | 1.80 |",
         ] {
             assert!(markdown.contains(line), "no {line:?} in\n{markdown}");
         }
         let similar = &report.metrics["splits"]["similar"];
-        assert_eq!(similar["goal_conditioned_samples"], 3);
-        assert_eq!(similar["paired_samples"], 2);
+        assert_eq!(similar["goal_conditioned_samples"], 4);
+        assert_eq!(similar["paired_samples"], 3);
+        assert_eq!(similar["paired_goal_in_view"], 2);
         let dos = &similar["methods"]["DOS"];
-        assert_eq!(dos["goal_conditioned_outcomes"], 2);
-        assert_eq!(dos["heading_error_rad"]["n"], 2);
-        assert_eq!(dos["heading_error_rad"]["standard_error"], 0.0);
+        assert_eq!(dos["goal_conditioned_outcomes"], 3);
+        assert_eq!(dos["heading_error_rad"]["n"], 3);
+        let lrn = &similar["methods"]["LRN"];
+        assert_eq!(lrn["goal_out_of_view"]["regret_m"]["mean"], 3.0);
+        assert_eq!(lrn["goal_in_view"]["regret_m"]["n"], 2);
+        assert!(dos["heading_error_rad"]["standard_error"].as_f64().unwrap() < 1e-15);
         assert_eq!(dos["far_pixels"]["count"], 2);
         assert_eq!(dos["bins"]["positives"], 1);
         let nfe_mhd = similar["methods"]["NFE"]["mhd_m"]["mean"].as_f64().unwrap();

@@ -129,6 +129,9 @@ pub struct SplitTally {
     pub methods: Vec<MethodTally>,
     /// Per method, then per baseline: its outcome on each paired sample.
     pub paired: Vec<Vec<PathOutcome>>,
+    /// Per paired sample: whether the goal's heading was within the camera's view (a rule that chooses among
+    /// the bins in view can head for it).
+    pub goal_in_view: Vec<bool>,
     /// Per method, then per baseline: the goal-conditioned samples it had an outcome for.
     pub outcomes: Vec<usize>,
     /// Samples classified.
@@ -142,6 +145,7 @@ impl SplitTally {
         Self {
             methods: vec![MethodTally::default(); models],
             paired: vec![Vec::new(); models + baselines],
+            goal_in_view: Vec::new(),
             outcomes: vec![0; models + baselines],
             samples: 0,
             goal_samples: 0,
@@ -150,7 +154,7 @@ impl SplitTally {
 
     /// One goal-conditioned sample's outcomes, per method then per baseline: kept only if every one has one,
     /// so that every method's mean is over the same samples.
-    pub fn add_outcomes(&mut self, outcomes: &[Option<PathOutcome>]) {
+    pub fn add_outcomes(&mut self, outcomes: &[Option<PathOutcome>], goal_in_view: bool) {
         assert_eq!(
             outcomes.len(),
             self.paired.len(),
@@ -164,6 +168,7 @@ impl SplitTally {
             for (paired, outcome) in self.paired.iter_mut().zip(all) {
                 paired.push(outcome);
             }
+            self.goal_in_view.push(goal_in_view);
         }
     }
 }
@@ -293,9 +298,9 @@ mod tests {
                 regret: 5.0 * e,
             })
         };
-        split.add_outcomes(&[o(0.1), o(0.2), o(0.3)]);
-        split.add_outcomes(&[o(0.4), None, o(0.6)]);
-        split.add_outcomes(&[o(0.7), o(0.8), o(0.9)]);
+        split.add_outcomes(&[o(0.1), o(0.2), o(0.3)], true);
+        split.add_outcomes(&[o(0.4), None, o(0.6)], true);
+        split.add_outcomes(&[o(0.7), o(0.8), o(0.9)], false);
         assert_eq!(split.goal_samples, 3);
         assert_eq!(split.outcomes, vec![3, 2, 3]);
         let errors: Vec<Vec<f64>> = split
@@ -304,6 +309,7 @@ mod tests {
             .map(|p| p.iter().map(|o| o.heading_error).collect())
             .collect();
         assert_eq!(errors, vec![vec![0.1, 0.7], vec![0.2, 0.8], vec![0.3, 0.9]]);
+        assert_eq!(split.goal_in_view, vec![true, false]);
     }
 
     #[test]
