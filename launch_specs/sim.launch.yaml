@@ -32,6 +32,14 @@ launch:
     default: "126"
     description: VFM input height [px], a multiple of the patch size (252 on a GPU)
 - arg:
+    name: decoder_path
+    default: crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx
+    description: affordance_head's decoder (default the trained one; `cargo xtask closed-loop` swaps LRN's, DOS's)
+- arg:
+    name: noise_seed
+    default: "1"
+    description: seed of the simulator's sensor noise (the same seeds for every method in a comparison)
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -50,6 +58,8 @@ launch:
       value: $(var camera)
     - name: report_dir
       value: $(var report_dir)
+    - name: noise_seed
+      value: $(var noise_seed)
 - node:
     pkg: radio_features
     exec: radio_features
@@ -80,6 +90,8 @@ launch:
       value: true
     - name: camera_mount.pitch
       value: 0.1
+    - name: decoder_path
+      value: $(var decoder_path)
 - node:
     pkg: salon_costmap
     exec: salon_costmap

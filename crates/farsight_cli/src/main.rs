@@ -1,6 +1,7 @@
 //! `farsight`: one binary for the project's tools. Each subcommand is a module that parses its own arguments
 //! and makes a thin call into the library that does the work, so the tools stay testable without this binary.
 
+mod closed_loop;
 mod compare_labels;
 mod eval;
 mod features;
@@ -39,6 +40,7 @@ enum Command {
     Train(train::TrainCommand),
     Eval(eval::EvalCommand),
     CompareLabels(compare_labels::CompareLabelsCommand),
+    ClosedLoopTable(closed_loop::ClosedLoopTableCommand),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
         Command::Train(command) => command.run(),
         Command::Eval(command) => command.run(),
         Command::CompareLabels(command) => command.run(),
+        Command::ClosedLoopTable(command) => command.run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

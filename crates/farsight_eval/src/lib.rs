@@ -11,6 +11,7 @@
 //!   compares that path with the privileged global path where each leaves the disc, and
 //!   [`modified_hausdorff`] compares the two after [`truncate_to_radius`]; [`GoalTask`] does it for one sample,
 //!   and [`SplitTally`] keeps the samples where every method has both.
+//! - **Table III** (closed loop): [`closed_loop::table_iii`] from the drives' episode reports.
 //! - [`Table`] renders such tables as Markdown (best value per row in bold) and one metric of them as a PNG bar
 //!   chart; [`Report`] makes Tables I and II, `metrics.json` and the charts from the tallies.
 //!
@@ -19,6 +20,7 @@
 
 mod chart;
 mod classify;
+pub mod closed_loop;
 mod goal;
 mod mask;
 mod path;

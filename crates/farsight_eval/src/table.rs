@@ -49,6 +49,8 @@ pub(crate) struct Row {
     pub(crate) better: Better,
     /// One per method; `None` where a method has no value (printed "--").
     pub(crate) values: Vec<Option<f64>>,
+    /// Empty, or one per method: printed after its value as "± spread".
+    pub(crate) spreads: Vec<Option<f64>>,
 }
 
 impl Table {
@@ -81,7 +83,32 @@ impl Table {
             metric: metric.to_owned(),
             better,
             values: values.to_vec(),
+            spreads: Vec::new(),
         });
+        Ok(self)
+    }
+
+    /// As [`Table::push`], each value printed with its spread (e.g. a standard deviation over seeds) as
+    /// "value ± spread"; the best is chosen by value alone.
+    pub fn push_with_spread(
+        &mut self,
+        group: &str,
+        metric: &str,
+        better: Better,
+        values: &[Option<f64>],
+        spreads: &[Option<f64>],
+    ) -> Result<&mut Self, TableError> {
+        if spreads.len() != self.methods.len() {
+            return Err(TableError::RowLength {
+                metric: metric.to_owned(),
+                expected: self.methods.len(),
+                got: spreads.len(),
+            });
+        }
+        self.push(group, metric, better, values)?;
+        if let Some(row) = self.rows.last_mut() {
+            row.spreads = spreads.to_vec();
+        }
         Ok(self)
     }
 
@@ -123,10 +150,18 @@ impl Table {
                     Better::Lower | Better::Neither => a.min(b),
                 })
                 .filter(|_| row.better != Better::Neither);
-            cells.extend(printed.iter().map(|p| match p {
-                None => "--".to_owned(),
-                Some(s) if shown(s).is_some() && shown(s) == best => format!("**{s}**"),
-                Some(s) => s.clone(),
+            cells.extend(printed.iter().enumerate().map(|(m, p)| {
+                let spread = match row.spreads.get(m) {
+                    Some(Some(spread)) => format!(" ± {spread:.2}"),
+                    _ => String::new(),
+                };
+                match p {
+                    None => "--".to_owned(),
+                    Some(s) if shown(s).is_some() && shown(s) == best => {
+                        format!("**{s}**{spread}")
+                    }
+                    Some(s) => format!("{s}{spread}"),
+                }
             }));
             out += &line(cells);
         }

@@ -1,0 +1,131 @@
+//! `farsight closed-loop-table`: the paper's Table III from the episode reports of closed-loop drives, laid
+//! out as `cargo xtask closed-loop` writes them (`DRIVES/<method>/seed_<n>/<course>.json`), with one overlay
+//! picture per course of every method's drive on the first seed.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::Args;
+use farsight_courses::render::{TRACKS, episode_figure};
+use farsight_courses::{Course, EpisodeReport, ProtocolParams, Referee};
+use farsight_eval::closed_loop::{Drive, table_iii};
+use farsight_world::truth::true_cost;
+
+/// Table III (interventions and time per course and in total, mean ± SD over seeds) from closed-loop drives
+#[derive(Debug, Args)]
+pub struct ClosedLoopTableCommand {
+    /// Folder of the drives: <method>/seed_<n>/<course>.json (viking_sim's episode reports)
+    #[arg(long)]
+    drives: PathBuf,
+    /// The methods, in the table's column order (folder names under --drives)
+    #[arg(long = "method", required = true)]
+    methods: Vec<String>,
+    /// The course files driven, for the overlay pictures
+    #[arg(long = "course", required = true)]
+    courses: Vec<PathBuf>,
+    /// tables.md, results.json and overlay_<course>.png go here
+    #[arg(short, long)]
+    out: PathBuf,
+}
+
+/// Every report under `drives/<method>/seed_<n>/`.
+fn read_drives(drives: &Path, methods: &[String]) -> anyhow::Result<Vec<Drive>> {
+    let mut out = Vec::new();
+    for method in methods {
+        let dir = drives.join(method);
+        let seeds =
+            std::fs::read_dir(&dir).with_context(|| format!("{}: no drives", dir.display()))?;
+        for seed_dir in seeds {
+            let seed_dir = seed_dir?.path();
+            let Some(seed) = seed_dir
+                .file_name()
+                .and_then(|n| n.to_str())
+                .and_then(|n| n.strip_prefix("seed_"))
+                .and_then(|n| n.parse::<u64>().ok())
+            else {
+                continue;
+            };
+            for file in std::fs::read_dir(&seed_dir)? {
+                let file = file?.path();
+                if file.extension().is_none_or(|e| e != "json") {
+                    continue;
+                }
+                let text = std::fs::read_to_string(&file)?;
+                let report = EpisodeReport::from_json(&text)
+                    .with_context(|| format!("{}: not an episode report", file.display()))?;
+                out.push(Drive {
+                    method: method.clone(),
+                    seed,
+                    report,
+                });
+            }
+        }
+    }
+    if out.is_empty() {
+        bail!("no episode reports under {}", drives.display());
+    }
+    Ok(out)
+}
+
+impl ClosedLoopTableCommand {
+    pub fn run(self) -> anyhow::Result<()> {
+        let drives = read_drives(&self.drives, &self.methods)?;
+        let methods: Vec<&str> = self.methods.iter().map(String::as_str).collect();
+        let table = table_iii(&methods, &drives)?;
+        std::fs::create_dir_all(&self.out)?;
+        let legend: Vec<String> = methods
+            .iter()
+            .zip(TRACKS.iter().cycle())
+            .map(|(m, [r, g, b])| format!("{m} rgb({r}, {g}, {b})"))
+            .collect();
+        let markdown = format!(
+            "## Table III: closed loop\n\n{}\nInterventions and episode time (operator time included) per course, \
+             mean ± standard deviation over seeds; the total sums each seed's courses, over the seeds every \
+             method drove every course. Overlays (first seed): {}; cyan the optimal path, red crosses \
+             interventions.\n",
+            table.table.to_markdown(),
+            legend.join(", ")
+        );
+        std::fs::write(self.out.join("tables.md"), &markdown)?;
+        std::fs::write(
+            self.out.join("results.json"),
+            serde_json::to_string_pretty(&table.results)?,
+        )?;
+        for file in &self.courses {
+            let course = Course::load(file)?;
+            let first_seed = drives
+                .iter()
+                .filter(|d| d.report.course == course.name)
+                .map(|d| d.seed)
+                .min();
+            let reports: Vec<&EpisodeReport> = methods
+                .iter()
+                .filter_map(|m| {
+                    drives
+                        .iter()
+                        .find(|d| {
+                            d.method == *m
+                                && d.report.course == course.name
+                                && Some(d.seed) == first_seed
+                        })
+                        .map(|d| &d.report)
+                })
+                .collect();
+            if reports.len() != methods.len() {
+                eprintln!(
+                    "{}: not every method has a drive on its first seed; no overlay",
+                    course.name
+                );
+                continue;
+            }
+            let world = course.world()?;
+            let cost = true_cost(&world, course.lethal_slope_rad());
+            let referee = Referee::new(&course, &cost, ProtocolParams::default())?;
+            let path = self.out.join(format!("overlay_{}.png", course.name));
+            episode_figure(&world, &cost, &referee, &reports, 1.0).save(&path)?;
+        }
+        print!("{markdown}");
+        eprintln!("tables, results.json and overlays → {}", self.out.display());
+        Ok(())
+    }
+}
