@@ -9,6 +9,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
 mod ablation;
+mod closed_loop;
 mod dataset;
 
 #[derive(Parser)]
@@ -53,6 +54,29 @@ enum Task {
         out: PathBuf,
         #[arg(long, default_value_t = 10)]
         epochs: usize,
+    },
+    /// The paper's Table III in the simulator: ours, LRN, DOS, NFE (and any --model) drive every course with
+    /// every seed through the whole graph, one drive at a time; OUT/drives/, OUT/tables.md, results.json and
+    /// one overlay per course; the README's Table III and docs/img/closed_loop_*.png are rewritten from them.
+    /// Resumes where it stopped.
+    ClosedLoop {
+        #[arg(long, default_value = "data/closed_loop")]
+        out: PathBuf,
+        /// Where `cargo xtask evaluate` left LRN's and DOS's decoders.
+        #[arg(long, default_value = "data")]
+        data: PathBuf,
+        /// The courses (default every courses/course_*.yaml).
+        #[arg(long = "course")]
+        courses: Vec<PathBuf>,
+        /// Seeds of the simulator's sensor noise, the same for every method.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
+        seeds: Vec<u64>,
+        /// NAME=DECODER.onnx: another decoder to drive with.
+        #[arg(long = "model")]
+        models: Vec<String>,
+        /// Wall-clock limit of one drive [s].
+        #[arg(long, default_value_t = 1200)]
+        limit_s: u64,
     },
     /// Score variants of a training world's prior against its truth (lethal classifier off, twice the
     /// drives, half-size VFM patches): DATA/eval/prior_ablation.md and the README's table.
@@ -335,15 +359,20 @@ const SIM_GRAPH: [&str; 7] = [
     "mppi_controller",
 ];
 
-fn demo(course: &Path, limit_s: u64) -> Result<()> {
-    let ort = setup()?;
+/// The release binaries of the simulated graph; their folder.
+fn build_sim_graph() -> Result<PathBuf> {
     let mut build = Command::new("cargo");
     build.current_dir(root()).args(["build", "--release"]);
     for package in SIM_GRAPH {
         build.args(["-p", package]);
     }
     run(&mut build)?;
-    let bin = root().join("target/release");
+    Ok(root().join("target/release"))
+}
+
+fn demo(course: &Path, limit_s: u64) -> Result<()> {
+    let ort = setup()?;
+    let bin = build_sim_graph()?;
     let name = course
         .file_stem()
         .and_then(|s| s.to_str())
@@ -405,6 +434,32 @@ fn main() -> Result<()> {
             let ort = setup()?;
             let farsight = build_farsight()?;
             dataset::build(&root().join(out), &farsight, &ort)
+        }
+        Task::ClosedLoop {
+            out,
+            data,
+            mut courses,
+            seeds,
+            models,
+            limit_s,
+        } => {
+            let ort = setup()?;
+            let bin = build_sim_graph()?;
+            if courses.is_empty() {
+                courses = (1..=5)
+                    .map(|i| PathBuf::from(format!("courses/course_{i}.yaml")))
+                    .collect();
+            }
+            let methods = closed_loop::methods(&root().join(data), &models)?;
+            closed_loop::closed_loop(
+                &root().join(out),
+                &bin.join("farsight"),
+                &ort,
+                &courses,
+                &seeds,
+                &methods,
+                limit_s,
+            )
         }
         Task::PriorAblation { out } => {
             let ort = setup()?;

@@ -1,0 +1,198 @@
+//! `cargo xtask closed-loop`: the paper's Table III in the simulator. Every method drives every course with
+//! every seed, one drive at a time, each the real graph (`launch_specs/sim.launch.yaml`) over DDS in its own
+//! network namespace; then `farsight closed-loop-table` makes the table, results.json and the overlays, and the
+//! README's table is rewritten from them. A drive whose report exists is not driven again (resumable).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use anyhow::{Context, Result, bail};
+
+use crate::dataset::replace_between;
+use crate::{root, run, with_env};
+
+/// How a method drives: its decoder, or none for NFE (`use_frontiers:=false`).
+pub struct Method {
+    pub name: String,
+    pub decoder: Option<PathBuf>,
+}
+
+/// Ours (the trained default decoder), LRN and DOS (from `cargo xtask evaluate`), NFE, then `extra`.
+pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
+    let mut methods = vec![
+        Method {
+            name: "Ours".into(),
+            decoder: Some(
+                root()
+                    .join("crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx"),
+            ),
+        },
+        Method {
+            name: "LRN".into(),
+            decoder: Some(data.join("models/lrn/decoder.onnx")),
+        },
+        Method {
+            name: "DOS".into(),
+            decoder: Some(data.join("models/dos/decoder.onnx")),
+        },
+        Method {
+            name: "NFE".into(),
+            decoder: None,
+        },
+    ];
+    for arg in extra {
+        let (name, decoder) = arg
+            .split_once('=')
+            .with_context(|| format!("--model {arg:?}: expected NAME=DECODER.onnx"))?;
+        methods.push(Method {
+            name: name.to_owned(),
+            decoder: Some(PathBuf::from(decoder)),
+        });
+    }
+    for m in &methods {
+        if let Some(d) = &m.decoder
+            && !d.exists()
+        {
+            bail!(
+                "{}: no decoder at {} (LRN's and DOS's come from `cargo xtask evaluate`)",
+                m.name,
+                d.display()
+            );
+        }
+    }
+    Ok(methods)
+}
+
+/// Drives each course × seed × method not driven yet into `out/drives/<method>/seed_<n>/`, then tabulates.
+pub fn closed_loop(
+    out: &Path,
+    farsight: &Path,
+    ort: &Path,
+    courses: &[PathBuf],
+    seeds: &[u64],
+    methods: &[Method],
+    limit_s: u64,
+) -> Result<()> {
+    let bin = farsight.parent().context("the farsight binary's folder")?;
+    let drives = out.join("drives");
+    let total = courses.len() * seeds.len() * methods.len();
+    let progress = indicatif::ProgressBar::new(total as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} drives, {elapsed} ({eta} left) {msg}",
+        )?
+        .progress_chars("=> "),
+    );
+    progress.set_prefix("closed loop");
+    for course in courses {
+        let name = course
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .with_context(|| format!("{}: not a course file", course.display()))?;
+        for &seed in seeds {
+            for method in methods {
+                progress.set_message(format!("{} {name} seed {seed}", method.name));
+                let dir = drives.join(&method.name).join(format!("seed_{seed}"));
+                let report = dir.join(format!("{name}.json"));
+                if !report.exists() {
+                    std::fs::create_dir_all(&dir)?;
+                    drive(bin, ort, course, seed, method, &dir, limit_s)?;
+                    if !report.exists() {
+                        bail!(
+                            "{} on {name}, seed {seed}: no episode report; see {}",
+                            method.name,
+                            dir.join(format!("{name}.log")).display()
+                        );
+                    }
+                }
+                progress.inc(1);
+            }
+        }
+    }
+    progress.finish();
+
+    let mut table = Command::new(farsight);
+    table
+        .current_dir(root())
+        .arg("closed-loop-table")
+        .arg("--drives")
+        .arg(&drives)
+        .arg("-o")
+        .arg(out);
+    for m in methods {
+        table.arg("--method").arg(&m.name);
+    }
+    for c in courses {
+        table.arg("--course").arg(c);
+    }
+    run(&mut table)?;
+    publish(out)
+}
+
+/// One drive: the launch in a fresh network namespace, its log in `dir/<course>.log`.
+fn drive(
+    bin: &Path,
+    ort: &Path,
+    course: &Path,
+    seed: u64,
+    method: &Method,
+    dir: &Path,
+    limit_s: u64,
+) -> Result<()> {
+    let name = course.file_stem().unwrap_or_default().to_string_lossy();
+    let log = std::fs::File::create(dir.join(format!("{name}.log")))?;
+    let mut launch = Command::new(root().join("tests/netns-run"));
+    launch
+        .arg("timeout")
+        .args(["--signal=INT", "--kill-after=20"])
+        .arg(limit_s.to_string())
+        .arg(bin.join("farsight"))
+        .args(["launch", "launch_specs/sim.launch.yaml"])
+        .arg(format!("course:={}", course.display()))
+        .arg(format!("report_dir:={}", dir.display()))
+        .arg(format!("noise_seed:={seed}"));
+    match &method.decoder {
+        Some(decoder) => launch.arg(format!("decoder_path:={}", decoder.display())),
+        None => launch.arg("use_frontiers:=false"),
+    };
+    launch
+        .arg("--bin-dir")
+        .arg(bin)
+        .stdout(Stdio::from(log.try_clone()?))
+        .stderr(Stdio::from(log));
+    with_env(&mut launch, ort);
+    // `timeout` (124) cuts a drive short; viking_sim still writes the unfinished report on SIGINT.
+    let status = launch.status()?;
+    if !status.success() && status.code() != Some(124) {
+        eprintln!(
+            "xtask: {} on {name}, seed {seed} ended with {status}",
+            method.name
+        );
+    }
+    Ok(())
+}
+
+/// The table into the README between its `closed-loop` markers, the overlays into docs/img/.
+fn publish(out: &Path) -> Result<()> {
+    let tables = std::fs::read_to_string(out.join("tables.md"))?;
+    let readme_path = root().join("README.md");
+    let readme = std::fs::read_to_string(&readme_path)?;
+    std::fs::write(
+        &readme_path,
+        replace_between(&readme, "closed-loop", &tables)?,
+    )?;
+    for entry in std::fs::read_dir(out)? {
+        let path = entry?.path();
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        if name.starts_with("overlay_") && name.ends_with(".png") {
+            std::fs::copy(
+                &path,
+                root().join("docs/img").join(format!("closed_loop_{name}")),
+            )?;
+        }
+    }
+    eprintln!(
+        "xtask: README.md Table III and docs/img/closed_loop_overlay_*.png updated from {}",
+        out.display()
+    );
+    Ok(())
+}
