@@ -1,6 +1,7 @@
 //! The node's core: keeps the newest odometry, cost map and waypoint, and on every tick either commands a
 //! stop (an input missing, stale or silent, the waypoint reached, no safe trajectory, a non-finite solution)
-//! or runs MPPI and commands the first step of the chosen sequence.
+//! or runs MPPI and commands the first step of the chosen sequence. When no trajectory tried is safe for
+//! `recovery.after_s` it backs up straight over ground the cost map calls passable, then plans again.
 
 use farsight_msgs::{
     CostMap,
@@ -85,6 +86,18 @@ pub enum Status {
         fell_back_to_best: bool,
     },
     Stopped(StopReason),
+    /// Backing up: no trajectory tried was safe for `recovery.after_s`.
+    Recovering {
+        /// How far it has backed up so far [m].
+        backed_m: f64,
+    },
+}
+
+/// A back-up in progress: where it began, and when (ROS time).
+#[derive(Debug, Clone, Copy)]
+struct Backing {
+    from: (f64, f64),
+    started_ns: i64,
 }
 
 /// One tick's messages.
@@ -115,6 +128,9 @@ pub struct Controller {
     /// ROS time of the last solve, for shifting the warm start.
     last_solve_ns: Option<i64>,
     status: Status,
+    /// Since when (ROS time) no trajectory tried has been safe.
+    blocked_since_ns: Option<i64>,
+    backing: Option<Backing>,
 }
 
 fn ns_to_s(ns: i64) -> f64 {
@@ -141,6 +157,8 @@ impl Controller {
             last_steering: 0.0,
             last_solve_ns: None,
             status: Status::Stopped(StopReason::Missing(Input::Odometry)),
+            blocked_since_ns: None,
+            backing: None,
         }
     }
 
@@ -221,6 +239,22 @@ impl Controller {
         if distance_m < p.goal_tolerance_m {
             return Err(StopReason::WaypointReached { distance_m });
         }
+        let r = &p.recovery;
+        if let Some(b) = self.backing {
+            let backed_m = (odom.x - b.from.0).hypot(odom.y - b.from.1);
+            // Three times the time the distance takes: a vehicle that does not move back gives up.
+            let within_time = ns_to_s(now_ns - b.started_ns) <= 3.0 * r.distance_m / r.speed_m_s;
+            let way_back = r.distance_m - backed_m + r.rear_clearance_m;
+            if backed_m < r.distance_m
+                && within_time
+                && clear_behind(grid, &odom, way_back, r.half_width_m, p)
+            {
+                return Ok(self.back_up(now_ns, backed_m));
+            }
+            self.backing = None;
+            self.blocked_since_ns = None;
+            self.last_solve_ns = None;
+        }
         let start = VehicleState {
             x: odom.x,
             y: odom.y,
@@ -251,10 +285,29 @@ impl Controller {
             return Err(StopReason::NonFinite);
         }
         if solution.collides {
+            let since_ns = *self.blocked_since_ns.get_or_insert(now_ns);
+            let r = &self.params.recovery;
+            if r.after_s > 0.0
+                && ns_to_s(now_ns - since_ns) >= r.after_s
+                && clear_behind(
+                    grid,
+                    &odom,
+                    r.distance_m + r.rear_clearance_m,
+                    r.half_width_m,
+                    &self.params,
+                )
+            {
+                self.backing = Some(Backing {
+                    from: (odom.x, odom.y),
+                    started_ns: now_ns,
+                });
+                return Ok(self.back_up(now_ns, 0.0));
+            }
             return Err(StopReason::NoSafePath {
                 cost: solution.best_sample_cost,
             });
         }
+        self.blocked_since_ns = None;
         self.status = Status::Driving {
             cost: solution.cost,
             fell_back_to_best: solution.fell_back_to_best,
@@ -262,6 +315,14 @@ impl Controller {
         let mut out = self.command(now_ns, solution.speed, solution.steering);
         out.path = path;
         Ok(out)
+    }
+
+    /// Straight back at the recovery speed; the plan is void once the vehicle has moved.
+    fn back_up(&mut self, now_ns: i64, backed_m: f64) -> Output {
+        self.status = Status::Recovering { backed_m };
+        self.mppi.reset();
+        let speed = -(self.params.recovery.speed_m_s as f32);
+        self.command(now_ns, speed, 0.0)
     }
 
     /// The front wheel angle the yaw rate implies when moving; else the last command's.
@@ -367,6 +428,10 @@ impl Controller {
                 values.push(kv("fell_back_to_best", fell_back_to_best.to_string()));
                 (0, "driving".to_owned())
             }
+            Status::Recovering { backed_m } => {
+                values.push(kv("backed_m", format!("{backed_m:.2}")));
+                (1, "backing up: no safe trajectory".to_owned())
+            }
             Status::Stopped(reason) => {
                 let level = if matches!(reason, StopReason::WaypointReached { .. }) {
                     0
@@ -388,6 +453,25 @@ impl Controller {
             values,
         }
     }
+}
+
+/// Whether the strip `length` metres straight behind base_link, `half_width` to either side of the centre
+/// line, is on the map and free of lethal cells (unknown cells count as free: the vehicle came that way).
+fn clear_behind(grid: &Grid, odom: &Odom, length: f64, half_width: f64, p: &MppiParams) -> bool {
+    let view = grid.view(odom.x, odom.y);
+    let (sin, cos) = odom.yaw.sin_cos();
+    let step = 0.5 * grid.resolution;
+    let steps = (length / step).ceil() as usize;
+    let lethal = p.costmap_critic.lethal_threshold as f32;
+    (1..=steps).all(|i| {
+        let back = -(i as f64 * step).min(length);
+        [-half_width, 0.0, half_width].iter().all(|&side| {
+            let x = back * cos - side * sin;
+            let y = back * sin + side * cos;
+            view.at(x as f32, y as f32)
+                .is_some_and(|c| c.is_nan() || c < lethal)
+        })
+    })
 }
 
 /// The kept input when it is there, its stamp within `limit_s` of `now_ns` (either way: a stamp from the

@@ -19,4 +19,4 @@ pub mod params;
 
 pub use controller::{Controller, Input, Output, Status, StopReason};
 pub use inputs::InputError;
-pub use params::MppiParams;
+pub use params::{MppiParams, RecoveryParams};

@@ -179,10 +179,17 @@ fn main() -> std::process::ExitCode {
     )
 }
 
-/// What a status is, without its numbers: driving, or stopped for which reason and input.
-fn state_of(status: &Status) -> (Option<std::mem::Discriminant<StopReason>>, Option<Input>) {
+/// What a status is, without its numbers: driving, backing up, or stopped for which reason and input.
+type State = (
+    std::mem::Discriminant<Status>,
+    Option<std::mem::Discriminant<StopReason>>,
+    Option<Input>,
+);
+
+fn state_of(status: &Status) -> State {
+    let kind = std::mem::discriminant(status);
     match status {
-        Status::Driving { .. } => (None, None),
-        Status::Stopped(reason) => (Some(std::mem::discriminant(reason)), reason.input()),
+        Status::Driving { .. } | Status::Recovering { .. } => (kind, None, None),
+        Status::Stopped(reason) => (kind, Some(std::mem::discriminant(reason)), reason.input()),
     }
 }

@@ -142,6 +142,34 @@ impl Default for SpeedCriticParams {
     }
 }
 
+/// Backing up when every trajectory tried crosses lethal ground (as Nav2's back-up behaviour): straight back
+/// over ground the cost map does not call lethal, then MPPI plans again from there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecoveryParams {
+    /// How long (ROS time) no safe trajectory is found before backing up; 0: never back up [s].
+    pub after_s: f64,
+    /// How far to back up [m].
+    pub distance_m: f64,
+    pub speed_m_s: f64,
+    /// The way back is read this far beyond `distance_m` behind base_link (the rear axle), for the rear
+    /// overhang [m].
+    pub rear_clearance_m: f64,
+    /// Half the vehicle's width: the way back is read on the centre line and this far to either side [m].
+    pub half_width_m: f64,
+}
+
+impl Default for RecoveryParams {
+    fn default() -> Self {
+        Self {
+            after_s: 1.0,
+            distance_m: 3.0,
+            speed_m_s: 1.0,
+            rear_clearance_m: 1.0,
+            half_width_m: 0.75,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MppiParams {
     /// Commands per second on /viking/cmd (wall clock) [Hz].
@@ -188,6 +216,7 @@ pub struct MppiParams {
     pub goal_angle_critic: GoalAngleCriticParams,
     pub smoothness_critic: SmoothnessCriticParams,
     pub speed_critic: SpeedCriticParams,
+    pub recovery: RecoveryParams,
 }
 
 impl Default for MppiParams {
@@ -217,6 +246,7 @@ impl Default for MppiParams {
             goal_angle_critic: GoalAngleCriticParams::default(),
             smoothness_critic: SmoothnessCriticParams::default(),
             speed_critic: SpeedCriticParams::default(),
+            recovery: RecoveryParams::default(),
         }
     }
 }
@@ -342,7 +372,21 @@ impl NodeParams for MppiParams {
             "speed_critic.target_speed_m_s",
             "0..=vehicle.max_speed_m_s",
         )?;
-        positive(s.slow_down_distance_m, "speed_critic.slow_down_distance_m")
+        positive(s.slow_down_distance_m, "speed_critic.slow_down_distance_m")?;
+        let r = &self.recovery;
+        non_negative(r.after_s, "recovery.after_s")?;
+        ensure(
+            r.distance_m.is_finite() && r.distance_m > 0.0 && r.distance_m <= 20.0,
+            "recovery.distance_m",
+            "(0, 20] m",
+        )?;
+        ensure(
+            r.speed_m_s.is_finite() && r.speed_m_s > 0.0 && r.speed_m_s <= 3.0,
+            "recovery.speed_m_s",
+            "(0, 3] m/s",
+        )?;
+        non_negative(r.rear_clearance_m, "recovery.rear_clearance_m")?;
+        non_negative(r.half_width_m, "recovery.half_width_m")
     }
 }
 
@@ -399,6 +443,8 @@ mod tests {
                 ParameterValue::DoubleArray(vec![]),
             ),
             ("speed_critic.target_speed_m_s", ParameterValue::Double(7.0)),
+            ("recovery.after_s", ParameterValue::Double(-1.0)),
+            ("recovery.speed_m_s", ParameterValue::Double(0.0)),
         ] {
             match refused(key, value) {
                 ParamError::Range {

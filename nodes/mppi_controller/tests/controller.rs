@@ -146,6 +146,8 @@ struct Run {
     status: Status,
     paths: Vec<Vec<(f64, f64)>>,
     trace: Vec<Sim>,
+    /// Each tick's status and command (speed, steering).
+    ticks: Vec<(Status, f32, f32)>,
 }
 
 /// Runs the closed loop for up to `seconds` with fresh inputs every tick, until stopped at the waypoint.
@@ -159,6 +161,7 @@ fn closed_loop(
     let mut sim = Sim::default();
     let mut paths = Vec::new();
     let mut trace = Vec::new();
+    let mut ticks = Vec::new();
     let mut now = 100 * S;
     for _ in 0..(seconds * 20.0) as usize {
         controller.on_odometry(&sim.odometry(now), now).unwrap();
@@ -169,6 +172,11 @@ fn closed_loop(
         let out = controller.tick(now, now);
         let drive = &out.command.drive;
         assert!(drive.speed.is_finite() && drive.steering_angle.is_finite());
+        ticks.push((
+            controller.status().clone(),
+            drive.speed,
+            drive.steering_angle,
+        ));
         assert_eq!(out.command.header.frame_id, "base_link");
         if let Some(path) = &out.path {
             assert_eq!(path.header.frame_id, "odom");
@@ -200,6 +208,7 @@ fn closed_loop(
         status: controller.status().clone(),
         paths,
         trace,
+        ticks,
     }
 }
 
@@ -211,6 +220,7 @@ fn on_a_free_map_it_drives_onto_a_waypoint_ahead_and_to_the_side() {
         status,
         paths,
         trace,
+        ..
     } = closed_loop(&test_params(), goal, |_, _| false, 30.0);
     let distance = (sim.x - goal.0).hypot(sim.y - goal.1);
     assert!(
@@ -237,6 +247,7 @@ fn with_a_lethal_wall_between_it_drives_around_and_no_chosen_path_crosses_it() {
         status,
         paths,
         trace,
+        ..
     } = closed_loop(&test_params(), goal, wall, 40.0);
     assert!(
         matches!(status, Status::Stopped(StopReason::WaypointReached { .. })),
@@ -273,6 +284,92 @@ fn with_a_lethal_wall_between_it_drives_around_and_no_chosen_path_crosses_it() {
         "passed the wall at y = {}",
         passing.y
     );
+}
+
+/// A trunk 1 m deep and 2.4 m wide under the vehicle's nose (the front body point, 3 m ahead of the rear
+/// axle, is on it), as after an operator reset next to a tree: every trajectory tried, standing still
+/// included, crosses lethal ground.
+fn trunk_ahead(x: f64, y: f64) -> bool {
+    (2.5..3.5).contains(&x) && y.abs() < 1.2
+}
+
+#[test]
+fn with_its_nose_on_lethal_ground_it_backs_up_straight_then_drives_round_to_the_waypoint() {
+    let goal = (16.0, 6.0, 0.0);
+    let Run {
+        sim,
+        status,
+        trace,
+        ticks,
+        ..
+    } = closed_loop(&test_params(), goal, trunk_ahead, 60.0);
+    // First it stops, for recovery.after_s (1 s = 20 ticks)...
+    for (t, (status, speed, _)) in ticks.iter().take(20).enumerate() {
+        assert!(
+            matches!(status, Status::Stopped(StopReason::NoSafePath { .. })),
+            "tick {t}: {status:?}"
+        );
+        assert_eq!(*speed, 0.0, "tick {t}");
+    }
+    // ... then backs up straight at the recovery speed ...
+    let backing: Vec<usize> = (0..ticks.len())
+        .filter(|&t| matches!(ticks[t].0, Status::Recovering { .. }))
+        .collect();
+    assert_eq!(backing.first(), Some(&20), "{:?}", &ticks[..25]);
+    for &t in &backing {
+        assert_eq!((ticks[t].1, ticks[t].2), (-1.0, 0.0), "tick {t}");
+    }
+    let furthest_back = trace.iter().map(|s| s.x).fold(f64::MAX, f64::min);
+    assert!(
+        (-3.6..=-2.5).contains(&furthest_back),
+        "backed up to x = {furthest_back:.2}"
+    );
+    // ... and once it has, plans again, drives round the trunk and reaches the waypoint.
+    assert!(
+        matches!(status, Status::Stopped(StopReason::WaypointReached { .. })),
+        "{status:?} at ({:.2}, {:.2})",
+        sim.x,
+        sim.y
+    );
+    // The body stays off the trunk. The critic reads three points (0, 1.5, 3 m) at the end of each 0.1 s
+    // step, up to 0.4 m apart at 4 m/s, so a point may cut the trunk's corner by a few centimetres between
+    // them: the trunk's core, 0.2 m in from its edges, is what must never be touched.
+    let core = |x: f64, y: f64| (2.7..3.3).contains(&x) && y.abs() < 1.0;
+    let resumed = backing.last().unwrap() + 1;
+    for (t, s) in trace.iter().enumerate().skip(resumed) {
+        for (x, y) in s.body() {
+            assert!(
+                !core(x, y),
+                "tick {t}: the body is on the trunk at ({x:.2}, {y:.2})"
+            );
+        }
+    }
+}
+
+#[test]
+fn boxed_in_behind_too_or_with_recovery_off_it_stays_stopped() {
+    let boxed = |x: f64, y: f64| trunk_ahead(x, y) || ((-2.5..-2.0).contains(&x) && y.abs() < 3.0);
+    let off = MppiParams {
+        recovery: mppi_controller::RecoveryParams {
+            after_s: 0.0,
+            ..Default::default()
+        },
+        ..test_params()
+    };
+    for (params, lethal) in [
+        (test_params(), &boxed as &dyn Fn(f64, f64) -> bool),
+        (off, &trunk_ahead),
+    ] {
+        let Run { ticks, trace, .. } = closed_loop(&params, (16.0, 6.0, 0.0), lethal, 3.0);
+        for (t, (status, speed, _)) in ticks.iter().enumerate() {
+            assert!(
+                matches!(status, Status::Stopped(StopReason::NoSafePath { .. })),
+                "tick {t}: {status:?}"
+            );
+            assert_eq!(*speed, 0.0, "tick {t}");
+        }
+        assert!(trace.iter().all(|s| s.x.abs() < 1e-9));
+    }
 }
 
 /// A controller that has had one good tick at `now` with fresh inputs.
