@@ -40,6 +40,14 @@ launch:
     default: "1"
     description: seed of the simulator's sensor noise (the same seeds for every method in a comparison)
 - arg:
+    name: true_costmap
+    default: "false"
+    description: evaluation only — viking_sim publishes the true cost around the vehicle on /oracle/costmap
+- arg:
+    name: costmap_topic
+    default: /salon/costmap
+    description: the cost map mppi_controller drives on (/oracle/costmap with true_costmap:=true, the oracle rows)
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -60,6 +68,8 @@ launch:
       value: $(var report_dir)
     - name: noise_seed
       value: $(var noise_seed)
+    - name: true_costmap
+      value: $(var true_costmap)
 - node:
     pkg: radio_features
     exec: radio_features
@@ -124,3 +134,6 @@ launch:
     - from: params/mppi_controller.yaml
     - name: use_sim_time
       value: true
+    remap:
+    - from: /salon/costmap
+      to: $(var costmap_topic)

@@ -16,3 +16,4 @@
     noise_seed: 1
     report_dir: episodes    # a course's episode report goes here: <course>.json and <course>.png
     exit_after_episode: true  # end the node when a course's episode is over
+    true_costmap: false       # evaluation only: the true cost around the vehicle on /oracle/costmap (a course)

@@ -221,7 +221,8 @@ impl Log {
     ) -> Result<(), RecordError> {
         let salon = &mut perception.salon;
         let fed = match output {
-            Output::Clock(_) => Ok(()),
+            // The oracle's map is evaluation only and off here: nothing of the truth goes into a bag.
+            Output::Clock(_) | Output::TrueCostMap(_) => Ok(()),
             Output::Imu(m) => {
                 self.writer.write(IMU, ns, &m)?;
                 salon.on_imu(&m).map(drop)

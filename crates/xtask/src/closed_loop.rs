@@ -11,43 +11,56 @@ use anyhow::{Context, Result, bail};
 use crate::dataset::replace_between;
 use crate::{root, run, with_env};
 
-/// How a method drives: its decoder, or none for NFE (`use_frontiers:=false`).
+/// How a method drives: its decoder (none for NFE, `use_frontiers:=false`), and whether on the true local
+/// map instead of SALON's (an oracle row: what is left is the frontier choice's and the controller's).
 pub struct Method {
     pub name: String,
     pub decoder: Option<PathBuf>,
+    pub true_map: bool,
 }
 
-/// Ours (the trained default decoder), LRN and DOS (from `cargo xtask evaluate`), NFE, then `extra`.
+impl Method {
+    fn new(name: &str, decoder: Option<PathBuf>, true_map: bool) -> Self {
+        Self {
+            name: name.to_owned(),
+            decoder,
+            true_map,
+        }
+    }
+
+    /// Its arguments of `launch_specs/sim.launch.yaml`.
+    fn launch_args(&self) -> Vec<String> {
+        let mut args = match &self.decoder {
+            Some(decoder) => vec![format!("decoder_path:={}", decoder.display())],
+            None => vec!["use_frontiers:=false".to_owned()],
+        };
+        if self.true_map {
+            args.extend([
+                "true_costmap:=true".to_owned(),
+                "costmap_topic:=/oracle/costmap".to_owned(),
+            ]);
+        }
+        args
+    }
+}
+
+/// Ours (the trained default decoder), LRN and DOS (from `cargo xtask evaluate`), NFE, the two oracle rows on
+/// the true local map (NFE and ours), then `extra`.
 pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
+    let ours = root().join("crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx");
     let mut methods = vec![
-        Method {
-            name: "Ours".into(),
-            decoder: Some(
-                root()
-                    .join("crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx"),
-            ),
-        },
-        Method {
-            name: "LRN".into(),
-            decoder: Some(data.join("models/lrn/decoder.onnx")),
-        },
-        Method {
-            name: "DOS".into(),
-            decoder: Some(data.join("models/dos/decoder.onnx")),
-        },
-        Method {
-            name: "NFE".into(),
-            decoder: None,
-        },
+        Method::new("Ours", Some(ours.clone()), false),
+        Method::new("LRN", Some(data.join("models/lrn/decoder.onnx")), false),
+        Method::new("DOS", Some(data.join("models/dos/decoder.onnx")), false),
+        Method::new("NFE", None, false),
+        Method::new("NFE-true-map", None, true),
+        Method::new("Ours-true-map", Some(ours), true),
     ];
     for arg in extra {
         let (name, decoder) = arg
             .split_once('=')
             .with_context(|| format!("--model {arg:?}: expected NAME=DECODER.onnx"))?;
-        methods.push(Method {
-            name: name.to_owned(),
-            decoder: Some(PathBuf::from(decoder)),
-        });
+        methods.push(Method::new(name, Some(PathBuf::from(decoder)), false));
     }
     for m in &methods {
         if let Some(d) = &m.decoder
@@ -149,12 +162,8 @@ fn drive(
         .args(["launch", "launch_specs/sim.launch.yaml"])
         .arg(format!("course:={}", course.display()))
         .arg(format!("report_dir:={}", dir.display()))
-        .arg(format!("noise_seed:={seed}"));
-    match &method.decoder {
-        Some(decoder) => launch.arg(format!("decoder_path:={}", decoder.display())),
-        None => launch.arg("use_frontiers:=false"),
-    };
-    launch
+        .arg(format!("noise_seed:={seed}"))
+        .args(method.launch_args())
         .arg("--bin-dir")
         .arg(bin)
         .stdout(Stdio::from(log.try_clone()?))

@@ -10,7 +10,7 @@ use farsight_courses::{
     Course, EpisodeRecorder, EpisodeReport, Intervention, Outcome, ProtocolParams, Referee, Step,
     render,
 };
-use farsight_msgs::CostMap;
+use farsight_msgs::{CostMap, nav_msgs::msg::MapMetaData, std_msgs::msg::Header};
 use farsight_world::{Grid, Pose2, World, truth::true_cost};
 
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +43,11 @@ pub struct Episode {
 
 /// How often the cost map's agreement with the true cost is sampled [s of episode time].
 const AGREEMENT_PERIOD_S: f64 = 10.0;
+
+/// The oracle's local map is laid out as salon_costmap's by default (`params/salon_costmap.yaml`): this many
+/// cells a side, of this size [m], around the vehicle.
+pub const TRUE_MAP_CELLS: u32 = 200;
+pub const TRUE_MAP_RESOLUTION_M: f64 = 0.5;
 
 impl Episode {
     pub fn new(
@@ -113,6 +118,35 @@ impl Episode {
         if let Some(a) = agreement(&local, &self.true_cost, t) {
             self.agreement.push(a);
         }
+    }
+
+    /// The true cost around `(x, y)` (odom is the world's frame in the simulator) as a CostMap stamped
+    /// `header`: [`TRUE_MAP_CELLS`]² cells, the origin on a multiple of the cell size as salon's; off the world
+    /// lethal (1), as the true cost's edge is.
+    pub fn true_local_map(&self, x: f64, y: f64, header: Header) -> CostMap {
+        let (n, res) = (TRUE_MAP_CELLS, TRUE_MAP_RESOLUTION_M);
+        let half = 0.5 * f64::from(n) * res;
+        let ox = ((x - half) / res).floor() * res;
+        let oy = ((y - half) / res).floor() * res;
+        let cost = (0..n)
+            .flat_map(|row| (0..n).map(move |col| (row, col)))
+            .map(|(row, col)| {
+                let cx = ox + (f64::from(col) + 0.5) * res;
+                let cy = oy + (f64::from(row) + 0.5) * res;
+                self.true_cost.at(cx, cy).copied().unwrap_or(1.0)
+            })
+            .collect();
+        let mut info = MapMetaData {
+            map_load_time: header.stamp.clone(),
+            resolution: res as f32,
+            width: n,
+            height: n,
+            ..Default::default()
+        };
+        info.origin.position.x = ox;
+        info.origin.position.y = oy;
+        info.origin.orientation.w = 1.0;
+        CostMap { header, info, cost }
     }
 
     /// Writes `<course>.json` and `<course>.png` (the driven path, interventions and the optimal path over

@@ -25,6 +25,7 @@ struct Publishers {
     image: Publisher<Image>,
     info: Publisher<CameraInfo>,
     lidar: Publisher<PointCloud2>,
+    true_costmap: Publisher<CostMap>,
 }
 
 impl Publishers {
@@ -37,6 +38,7 @@ impl Publishers {
             image: shell.publisher("/camera/image_raw", qos::sensor_data())?,
             info: shell.publisher("/camera/camera_info", qos::sensor_data())?,
             lidar: shell.publisher("/lidar/points", qos::sensor_data())?,
+            true_costmap: shell.publisher("/oracle/costmap", qos::sensor_data())?,
         })
     }
 
@@ -56,6 +58,10 @@ impl Publishers {
                 )
             }
             Output::Lidar(m) => ("/lidar/points", self.lidar.async_publish(m).await.is_ok()),
+            Output::TrueCostMap(m) => (
+                "/oracle/costmap",
+                self.true_costmap.async_publish(*m).await.is_ok(),
+            ),
         };
         if !sent {
             tracing::debug!("a sample on {topic} was not sent");

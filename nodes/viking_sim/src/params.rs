@@ -30,6 +30,9 @@ pub struct SimParams {
     pub report_dir: String,
     /// End the node when a course's episode is over (a launch with `on_exit: shutdown` then ends too).
     pub exit_after_episode: bool,
+    /// Evaluation only (the closed loop's oracle rows): with each LiDAR scan, the true cost around the vehicle
+    /// on `/oracle/costmap`, laid out as salon_costmap's map; on a course only.
+    pub true_costmap: bool,
 }
 
 impl Default for SimParams {
@@ -50,6 +53,7 @@ impl Default for SimParams {
             noise_seed: 1,
             report_dir: "episodes".into(),
             exit_after_episode: true,
+            true_costmap: false,
         }
     }
 }

@@ -31,6 +31,8 @@ pub enum Output {
     Gps(NavSatFix),
     Camera(Image, CameraInfo),
     Lidar(PointCloud2),
+    /// Evaluation only (`true_costmap`): the true cost around the vehicle, with each LiDAR scan.
+    TrueCostMap(Box<farsight_msgs::CostMap>),
 }
 
 /// Something that happened while stepping, for the shell to log.
@@ -65,6 +67,7 @@ pub struct Sim {
     lidar: Lidar,
     episode: Option<Episode>,
     step: u64,
+    true_costmap: bool,
 }
 
 fn camera_for(name: &str) -> Camera {
@@ -135,6 +138,7 @@ impl Sim {
                 None => None,
             },
             step: 0,
+            true_costmap: params.true_costmap,
         })
     }
 
@@ -200,9 +204,19 @@ impl Sim {
         let now = self.time();
         let due: Vec<Stream> = self.schedule.due(self.step).collect();
         let state = *self.vehicle.state();
-        due.into_iter()
-            .map(|stream| self.output(stream, now, &state))
-            .collect()
+        let mut outputs: Vec<Output> = due
+            .iter()
+            .map(|&stream| self.output(stream, now, &state))
+            .collect();
+        if let Some(episode) = self.episode.as_ref().filter(|_| self.true_costmap)
+            && due.contains(&Stream::Lidar)
+        {
+            let header = messages::header(now, messages::ODOM);
+            outputs.push(Output::TrueCostMap(Box::new(
+                episode.true_local_map(state.x, state.y, header),
+            )));
+        }
+        outputs
     }
 
     /// Advances one step; returns what happened on the way (vehicle events, and on a course the episode's

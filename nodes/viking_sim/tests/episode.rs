@@ -126,3 +126,55 @@ fn expert_reaches_the_goal_and_straight_is_stopped() {
     .unwrap();
     assert_eq!(report.outcome, Outcome::Unfinished);
 }
+
+#[test]
+fn the_oracle_map_is_the_true_cost_around_the_vehicle_with_each_scan() {
+    let course_file = farsight_testkit::repo_root().join("courses/course_1.yaml");
+    let scenario = Scenario::course(&course_file).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let params = SimParams {
+        camera_hz: 0,
+        true_costmap: true,
+        ..params(dir.path())
+    };
+    let mut sim = Sim::new(
+        &SimParams {
+            lidar_hz: 10,
+            ..params.clone()
+        },
+        &scenario,
+    )
+    .unwrap();
+    let course = farsight_courses::Course::load(&course_file).unwrap();
+    let truth = farsight_world::truth::true_cost(&scenario.world, course.lethal_slope_rad());
+    let mut maps = 0;
+    for step in 0..20 {
+        for output in sim.outputs() {
+            let viking_sim::Output::TrueCostMap(map) = output else {
+                continue;
+            };
+            maps += 1;
+            assert_eq!(step % 10, 0, "with the scans only");
+            assert_eq!(map.header.frame_id, "odom");
+            let (n, res) = (map.info.width as usize, f64::from(map.info.resolution));
+            assert_eq!((n, map.info.height as usize, res), (200, 200, 0.5));
+            assert_eq!(map.cost.len(), n * n);
+            let (ox, oy) = (map.info.origin.position.x, map.info.origin.position.y);
+            // Centred on the vehicle, on a multiple of the cell size.
+            let s = sim.state();
+            assert!((ox + 50.0 - s.x).abs() <= res && (oy + 50.0 - s.y).abs() <= res);
+            assert_eq!(((ox / res).fract(), (oy / res).fract()), (0.0, 0.0));
+            let mut lethal = 0;
+            for (i, &c) in map.cost.iter().enumerate() {
+                let x = ox + ((i % n) as f64 + 0.5) * res;
+                let y = oy + ((i / n) as f64 + 0.5) * res;
+                assert_eq!(Some(&c), truth.at(x, y), "cell {i}");
+                lethal += usize::from(c >= 1.0);
+            }
+            // Course 1 starts in a forest: trunks and water are within 50 m.
+            assert!(lethal > 100, "{lethal} lethal cells");
+        }
+        sim.advance();
+    }
+    assert_eq!(maps, 2);
+}

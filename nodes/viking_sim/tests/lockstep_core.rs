@@ -46,6 +46,7 @@ fn drive(scenario: &Scenario, steps: u32, command_until: u32) -> (Sim, Vec<[u64;
                     );
                     5
                 }
+                Output::TrueCostMap(_) => panic!("the oracle's map is off by default"),
             };
             counts[slot] += 1;
         }
