@@ -1,7 +1,7 @@
 //! `cargo xtask closed-loop`: the paper's Table III in the simulator. Every method drives every course with
 //! every seed, one drive at a time, each the real graph (`launch_specs/sim.launch.yaml`) over DDS in its own
 //! network namespace; then `farsight closed-loop-table` makes the table, results.json and the overlays, and the
-//! README's table is rewritten from them. A drive whose report exists is not driven again (resumable).
+//! README's table is rewritten from them. A drive whose episode ended is not driven again (resumable).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -106,12 +106,12 @@ pub fn closed_loop(
                 progress.set_message(format!("{} {name} seed {seed}", method.name));
                 let dir = drives.join(&method.name).join(format!("seed_{seed}"));
                 let report = dir.join(format!("{name}.json"));
-                if !report.exists() {
+                if !finished(&report) {
                     std::fs::create_dir_all(&dir)?;
                     drive(bin, ort, course, seed, method, &dir, limit_s)?;
-                    if !report.exists() {
+                    if !finished(&report) {
                         bail!(
-                            "{} on {name}, seed {seed}: no episode report; see {}",
+                            "{} on {name}, seed {seed}: no finished episode (cut short by --limit-s, or the graph failed); see {}",
                             method.name,
                             dir.join(format!("{name}.log")).display()
                         );
@@ -139,6 +139,15 @@ pub fn closed_loop(
     }
     run(&mut table)?;
     publish(out)
+}
+
+/// Whether `report` is an episode that ended (at the goal or the time limit): viking_sim also writes an
+/// unfinished one when a run is interrupted, and that drive is driven again.
+fn finished(report: &Path) -> bool {
+    std::fs::read_to_string(report)
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+        .is_some_and(|r| r["outcome"] != "unfinished")
 }
 
 /// One drive: the launch in a fresh network namespace, its log in `dir/<course>.log`.
