@@ -48,6 +48,14 @@ launch:
     default: /salon/costmap
     description: the cost map mppi_controller drives on (/oracle/costmap with true_costmap:=true, the oracle rows)
 - arg:
+    name: salon_lidar_topic
+    default: /lidar/points
+    description: where salon_costmap reads the LiDAR (a topic nobody publishes stands for a dead LiDAR, in tests)
+- arg:
+    name: salon_features_topic
+    default: /radio/features
+    description: where salon_costmap reads the VFM features (likewise, a dead radio_features)
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -112,6 +120,11 @@ launch:
     - from: params/salon_costmap.yaml
     - name: use_sim_time
       value: true
+    remap:
+    - from: /lidar/points
+      to: $(var salon_lidar_topic)
+    - from: /radio/features
+      to: $(var salon_features_topic)
 - node:
     pkg: frontier_selector
     exec: frontier_selector

@@ -18,6 +18,7 @@
     odom_timeout_s: 0.3           # stop when the odometry stamp is older than this (ROS time) [s]
     costmap_timeout_s: 0.5        # ... the cost map stamp [s]
     waypoint_timeout_s: 1.0       # ... the waypoint stamp [s]
+    costmap_evidence_timeout_s: 1.0  # ... the cost map's evidence (info.map_load_time: its LiDAR and features) [s]
     receive_timeout_s: 2.0        # stop when any input was last received longer ago (wall clock) [s]
     vehicle:                      # the bicycle the rollouts drive (the Viking's values)
       wheelbase_m: 3.0

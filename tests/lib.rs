@@ -22,6 +22,57 @@ impl Drop for StopOnDrop {
     }
 }
 
+/// Drives `course` (a file under the repository) with `launch_specs/sim.launch.yaml` and `args` (NAME:=VALUE)
+/// until viking_sim ends the launch; the episode report and the wall time. Panics, naming the course, if the
+/// launch fails or outlasts `limit`.
+pub fn drive_course(
+    course: &str,
+    args: &[&str],
+    limit: std::time::Duration,
+) -> (farsight_courses::EpisodeReport, std::time::Duration) {
+    let reports = tempfile::tempdir().expect("a report folder");
+    let started = std::time::Instant::now();
+    let mut launch = Command::new(bin("farsight"))
+        .current_dir(farsight_testkit::repo_root())
+        .args(["launch", "launch_specs/sim.launch.yaml"])
+        .arg(format!("course:={course}"))
+        .arg(format!("report_dir:={}", reports.path().display()))
+        .args(args)
+        .arg("--bin-dir")
+        .arg(bin("farsight").parent().expect("target/<profile>"))
+        .env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("farsight launch starts");
+    let status = loop {
+        if let Some(status) = launch.try_wait().expect("the launch's status") {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = Command::new("kill")
+                .args(["-INT", &launch.id().to_string()])
+                .status();
+            let _ = launch.wait();
+            panic!("{course} {args:?}: the drive did not end within {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    };
+    assert!(
+        status.success(),
+        "{course} {args:?}: the launch ended with {status}"
+    );
+    let name = std::path::Path::new(course)
+        .file_stem()
+        .expect("a course file")
+        .to_string_lossy()
+        .into_owned();
+    let file = reports.path().join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&file)
+        .unwrap_or_else(|e| panic!("{course}: no episode report {}: {e}", file.display()));
+    let report = farsight_courses::EpisodeReport::from_json(&text).expect("an episode report");
+    (report, started.elapsed())
+}
+
 /// A workspace binary, from target/<profile>/ next to the running test's deps/ folder.
 pub fn bin(name: &str) -> std::path::PathBuf {
     let exe = std::env::current_exe().expect("test executable");

@@ -1,5 +1,6 @@
 //! mppi_controller over real DDS: with fresh odometry, cost map and waypoint it drives towards the waypoint
-//! at ≥ 20 Hz; when the cost map stops it commands a stop within its deadline and names the stale input in
+//! at ≥ 20 Hz; when the cost map's evidence stops (the map still published, as salon_costmap's is when its
+//! LiDAR died) and when the cost map stops, it commands a stop within its deadline and names why in
 //! /diagnostics; with every input gone it keeps commanding a stop.
 
 use std::process::{Command, Stdio};
@@ -52,16 +53,16 @@ fn odometry() -> Odometry {
     odom
 }
 
-/// Free ground, 100 × 100 m at 0.5 m, centred on the vehicle.
-fn costmap() -> CostMap {
+/// Free ground, 100 × 100 m at 0.5 m, centred on the vehicle, its evidence stamped `evidence`.
+fn costmap(evidence: Time) -> CostMap {
     CostMap {
         header: header("odom"),
         info: MapMetaData {
+            map_load_time: evidence,
             resolution: 0.5,
             width: 200,
             height: 200,
             origin: pose(-50.0, -50.0),
-            ..Default::default()
         },
         cost: vec![0.1; 200 * 200],
     }
@@ -101,31 +102,43 @@ async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
             .unwrap(),
     );
 
-    // Phase 1, 6 s: every input fresh at 20 Hz. Phase 2, 3 s: no more cost maps. Phase 3, 3 s: nothing.
+    // Phase 1, 6 s: every input fresh at 20 Hz. Phase 2, 3 s: cost maps go on, their evidence frozen at 6 s.
+    // Phase 3, 3 s: no more cost maps. Phase 4, 3 s: nothing.
     let start = Instant::now();
     let mut tick = tokio::time::interval(Duration::from_millis(50));
     let mut received: Vec<(f64, AckermannDriveStamped)> = Vec::new();
-    let mut stale_costmap_named = false;
-    while start.elapsed() < Duration::from_secs(12) {
+    let (mut stale_evidence_named, mut stale_costmap_named) = (false, false);
+    let mut frozen = None;
+    while start.elapsed() < Duration::from_secs(15) {
         tick.tick().await;
         let t = start.elapsed().as_secs_f64();
-        if t < 9.0 {
+        if t < 12.0 {
             odom.async_publish(odometry()).await.unwrap();
             waypoints.async_publish(waypoint()).await.unwrap();
         }
-        if t < 6.0 {
-            costmaps.async_publish(costmap()).await.unwrap();
+        if t < 9.0 {
+            let now = header("odom").stamp;
+            let evidence = if t < 6.0 {
+                now
+            } else {
+                frozen.get_or_insert(now).clone()
+            };
+            costmaps.async_publish(costmap(evidence)).await.unwrap();
         }
         while let Ok(Some((cmd, _))) = commands.take() {
             received.push((t, cmd));
         }
         while let Ok(Some((array, _))) = diagnostics.take() {
-            stale_costmap_named |= t > 6.0
-                && array.status.iter().any(|s| {
+            let named = |what: &str| {
+                array.status.iter().any(|s| {
                     s.hardware_id.contains("mppi_controller")
                         && s.level > 0
+                        && s.message.contains(what)
                         && s.message.contains("/salon/costmap")
-                });
+                })
+            };
+            stale_evidence_named |= (6.0..9.0).contains(&t) && named("evidence");
+            stale_costmap_named |= t > 9.0 && named("old");
         }
     }
     let speeds = |from: f64, to: f64| -> Vec<f32> {
@@ -160,15 +173,25 @@ async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
     // The steering turns left, towards the waypoint at (20, 5).
     let last_fresh = received.iter().rfind(|(t, _)| *t < 6.0).unwrap();
     assert!(last_fresh.1.drive.steering_angle > 0.0);
-    // The cost map's deadline is 0.5 s: from 6.6 s on every command is a stop.
-    let stale = speeds(6.6, 9.0);
+    // The evidence's deadline is 1.0 s: from 7.1 s on every command is a stop, though the maps keep coming.
+    let frozen = speeds(7.1, 9.0);
+    assert!(
+        frozen.len() >= 30 && frozen.iter().all(|&s| s == 0.0),
+        "{frozen:?}"
+    );
+    assert!(
+        stale_evidence_named,
+        "/diagnostics names the cost map's stale evidence"
+    );
+    // The cost map's deadline is 0.5 s: from 9.6 s on every command is a stop.
+    let stale = speeds(9.6, 12.0);
     assert!(
         stale.len() >= 40 && stale.iter().all(|&s| s == 0.0),
         "{stale:?}"
     );
     assert!(stale_costmap_named, "/diagnostics names the stale cost map");
     // With no input at all it still commands, and it commands a stop.
-    let silent = speeds(9.6, 12.0);
+    let silent = speeds(12.6, 15.0);
     assert!(
         silent.len() >= 40 && silent.iter().all(|&s| s == 0.0),
         "{silent:?}"

@@ -34,6 +34,7 @@ fn main() {
         width,
         height,
         cost,
+        evidence_ns: 0,
     };
     let start = VehicleState {
         x: 0.0,

@@ -57,6 +57,11 @@ pub enum StopReason {
         since_s: f64,
         limit_s: f64,
     },
+    #[error("{}", match age_s {
+        Some(age) => format!("costmap evidence (LiDAR and features) is {age:.2} s old (deadline {limit_s:.2} s)"),
+        None => "the costmap has no LiDAR scan and features behind it yet".to_owned(),
+    })]
+    StaleEvidence { age_s: Option<f64>, limit_s: f64 },
     #[error("waypoint reached ({distance_m:.2} m away)")]
     WaypointReached { distance_m: f64 },
     #[error("every trajectory tried crosses lethal ground (best cost {cost:.3e})")]
@@ -71,6 +76,7 @@ impl StopReason {
         match self {
             StopReason::Missing(i) => Some(*i),
             StopReason::Stale { input, .. } | StopReason::Silent { input, .. } => Some(*input),
+            StopReason::StaleEvidence { .. } => Some(Input::CostMap),
             _ => None,
         }
     }
@@ -227,6 +233,13 @@ impl Controller {
             now_ns,
             wall_ns,
         )?;
+        let evidence_age_s = (grid.evidence_ns > 0).then(|| ns_to_s(now_ns - grid.evidence_ns));
+        if evidence_age_s.is_none_or(|age| age.abs() > p.costmap_evidence_timeout_s) {
+            return Err(StopReason::StaleEvidence {
+                age_s: evidence_age_s,
+                limit_s: p.costmap_evidence_timeout_s,
+            });
+        }
         let goal = *fresh(
             &self.waypoint,
             Input::Waypoint,

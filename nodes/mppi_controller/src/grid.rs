@@ -16,6 +16,9 @@ pub struct Grid {
     pub height: usize,
     /// Row-major from the origin cell, [0,1], NaN unknown.
     pub cost: Vec<f32>,
+    /// ROS time of the map's evidence (`info.map_load_time`: salon_costmap's newest LiDAR scan and features
+    /// behind it; 0 when it has none) [ns].
+    pub evidence_ns: i64,
 }
 
 impl Grid {
@@ -31,6 +34,8 @@ impl Grid {
             width: map.info.width as usize,
             height: map.info.height as usize,
             cost: map.cost.clone(),
+            evidence_ns: i64::from(map.info.map_load_time.sec) * 1_000_000_000
+                + i64::from(map.info.map_load_time.nanosec),
         }
     }
 
@@ -118,6 +123,7 @@ mod tests {
             width: 4,
             height: 2,
             cost: (0..8).map(|i| i as f32 / 10.0).collect(),
+            evidence_ns: 0,
         };
         let view = grid.view(9.0, 19.0);
         // Odom (9.75, 21.25): 1.25 m along the grid's x (col 2), 0.25 m along its y (odom -x; row 0).

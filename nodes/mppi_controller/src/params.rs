@@ -207,6 +207,9 @@ pub struct MppiParams {
     pub costmap_timeout_s: f64,
     /// Stop when the newest waypoint is older than this [s].
     pub waypoint_timeout_s: f64,
+    /// Stop when the cost map's evidence (its `info.map_load_time`) is older than this: a map that is still
+    /// published but no longer updated, as salon_costmap's is when the LiDAR or radio_features died [s].
+    pub costmap_evidence_timeout_s: f64,
     /// Stop when any input was last received longer ago than this on the wall clock (a dead /clock freezes
     /// ROS time, so stamps alone cannot tell) [s].
     pub receive_timeout_s: f64,
@@ -239,6 +242,7 @@ impl Default for MppiParams {
             odom_timeout_s: 0.3,
             costmap_timeout_s: 0.5,
             waypoint_timeout_s: 1.0,
+            costmap_evidence_timeout_s: 1.0,
             receive_timeout_s: 2.0,
             vehicle: VehicleModel::default(),
             costmap_critic: CostmapCriticParams::default(),
@@ -303,6 +307,10 @@ impl NodeParams for MppiParams {
         positive(self.odom_timeout_s, "odom_timeout_s")?;
         positive(self.costmap_timeout_s, "costmap_timeout_s")?;
         positive(self.waypoint_timeout_s, "waypoint_timeout_s")?;
+        positive(
+            self.costmap_evidence_timeout_s,
+            "costmap_evidence_timeout_s",
+        )?;
         positive(self.receive_timeout_s, "receive_timeout_s")?;
 
         let v = &self.vehicle;

@@ -51,6 +51,8 @@ fn waypoint(x: f64, y: f64, yaw: f64, ns: i64) -> PoseStamped {
 fn costmap(ns: i64, lethal: impl Fn(f64, f64) -> bool) -> CostMap {
     let (width, height, res) = (160u32, 120u32, 0.5f32);
     let mut info = MapMetaData {
+        // Its evidence is as new as the map.
+        map_load_time: header("odom", ns).stamp,
         resolution: res,
         width,
         height,
@@ -478,6 +480,49 @@ fn stale_inputs_stop_the_vehicle_with_the_input_and_its_age() {
     c.on_waypoint(&waypoint(20.0, 5.0, 0.0, later), later)
         .unwrap();
     assert!(c.tick(later, later).command.drive.speed > 0.0);
+}
+
+#[test]
+fn a_cost_map_whose_evidence_stopped_stops_the_vehicle() {
+    let now = 50 * S;
+    // Re-published around the newest odometry, but its LiDAR and features 1.2 s old (deadline 1.0 s): a
+    // salon_costmap whose LiDAR died.
+    let mut c = driving(now);
+    let later = now + 12 * S / 10;
+    c.on_odometry(&Sim::default().odometry(later), later)
+        .unwrap();
+    c.on_waypoint(&waypoint(20.0, 5.0, 0.0, later), later)
+        .unwrap();
+    let mut map = costmap(later, |_, _| false);
+    map.info.map_load_time = header("odom", now).stamp;
+    c.on_costmap(&map, later).unwrap();
+    let out = c.tick(later, later);
+    assert_eq!(out.command.drive.speed, 0.0);
+    assert!(
+        matches!(c.status(), Status::Stopped(StopReason::StaleEvidence { age_s: Some(a), .. }) if (a - 1.2).abs() < 1e-9),
+        "{:?}",
+        c.status()
+    );
+    let d = c.diagnostic("/mppi_controller", later, topic);
+    assert_eq!(
+        d.message,
+        "stopped: costmap evidence (LiDAR and features) is 1.20 s old (deadline 1.00 s) on /topic/costmap"
+    );
+    // 0.9 s old is within the deadline: it drives again.
+    map.info.map_load_time = header("odom", later - 9 * S / 10).stamp;
+    c.on_costmap(&map, later).unwrap();
+    assert!(c.tick(later, later).command.drive.speed > 0.0);
+    // A map with no evidence at all (a salon that has seen no scan yet, or was just respawned): stop.
+    map.info.map_load_time = Default::default();
+    c.on_costmap(&map, later).unwrap();
+    assert_eq!(c.tick(later, later).command.drive.speed, 0.0);
+    assert_eq!(
+        c.status(),
+        &Status::Stopped(StopReason::StaleEvidence {
+            age_s: None,
+            limit_s: 1.0
+        })
+    );
 }
 
 #[test]

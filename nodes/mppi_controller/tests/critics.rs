@@ -47,6 +47,7 @@ fn grid() -> Grid {
         width: 4,
         height: 1,
         cost: vec![0.2, f32::NAN, 1.0, 0.5],
+        evidence_ns: 0,
     }
 }
 

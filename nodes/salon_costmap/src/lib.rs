@@ -112,6 +112,8 @@ pub struct SalonCostmap {
     /// Round-robin cursor over the cells for re-prediction under a new GP.
     cursor: usize,
     latest_odom_ns: i64,
+    /// Stamp of the newest LiDAR scan projected into the map.
+    latest_scan_ns: Option<i64>,
     last_update_ns: Option<i64>,
 }
 
@@ -137,6 +139,7 @@ impl SalonCostmap {
             gp_stale: false,
             cursor: 0,
             latest_odom_ns: 0,
+            latest_scan_ns: None,
             last_update_ns: None,
             params,
         }
@@ -172,6 +175,13 @@ impl SalonCostmap {
     /// Stamp of the newest odometry [ns], the stamp of what the node publishes.
     pub fn latest_odom_ns(&self) -> i64 {
         self.latest_odom_ns
+    }
+
+    /// How new the map's evidence is: the older of the newest LiDAR scan projected into it and the newest
+    /// FeatureMap [ns]; `None` before it has both. A map whose evidence stops (a dead LiDAR or radio_features)
+    /// keeps being published around the newest odometry, and this is what tells its readers.
+    pub fn evidence_ns(&self) -> Option<i64> {
+        Some(self.latest_scan_ns?.min(self.frame.as_ref()?.stamp_ns))
     }
 
     /// ROS time of the last [`update`](Self::update) that refitted the GP or re-predicted cells.
@@ -256,6 +266,7 @@ impl SalonCostmap {
         let points = inputs::cloud_points(cloud)?;
         let stamp = inputs::stamp_ns(&cloud.header.stamp);
         let (scan_pose, _) = self.pose_at(stamp)?;
+        self.latest_scan_ns = Some(self.latest_scan_ns.map_or(stamp, |t| t.max(stamp)));
         let lidar_in_odom = scan_pose * self.lidar_in_base;
         // The camera at the image's time, if that image is recent and its pose is known.
         let max_age = (self.params.max_feature_age_s * 1e9) as i64;
@@ -506,11 +517,12 @@ impl SalonCostmap {
         let stamp = time(self.latest_odom_ns);
         CostMap {
             header: Header {
-                stamp: stamp.clone(),
+                stamp,
                 frame_id: self.params.odom_frame.clone(),
             },
             info: MapMetaData {
-                map_load_time: stamp,
+                // The evidence's stamp, so that a reader can tell a map that is no longer updated (0: none).
+                map_load_time: time(self.evidence_ns().unwrap_or(0)),
                 resolution: g.resolution as f32,
                 width: g.side as u32,
                 height: g.side as u32,

@@ -226,6 +226,41 @@ fn a_point_on_the_optical_axis_takes_the_centre_cells_feature() {
 }
 
 #[test]
+fn the_map_says_how_old_its_evidence_is_and_odometry_alone_does_not_refresh_it() {
+    let s = 1_000_000_000i64;
+    let evidence = |core: &SalonCostmap| {
+        let t = &core.costmap().info.map_load_time;
+        i64::from(t.sec) * s + i64::from(t.nanosec)
+    };
+    let mut core = SalonCostmap::new(small_map());
+    core.on_odometry(&odometry(s, 0.0, 0.0, 0.0)).unwrap();
+    // No scan and no features yet: no evidence.
+    assert_eq!((core.evidence_ns(), evidence(&core)), (None, 0));
+    core.on_points(&cloud(s, &[[4.0, 0.0, -1.95]])).unwrap();
+    assert_eq!(core.evidence_ns(), None, "a scan without features");
+    core.on_features(&feature_map(s + 50_000_000)).unwrap();
+    // The older of the two.
+    assert_eq!(evidence(&core), s);
+    core.on_odometry(&odometry(s + 80_000_000, 0.0, 0.0, 0.0))
+        .unwrap();
+    core.on_points(&cloud(s + 80_000_000, &[[4.0, 0.0, -1.95]]))
+        .unwrap();
+    assert_eq!(evidence(&core), s + 50_000_000);
+    // The LiDAR dies: odometry goes on, the map follows the vehicle, its evidence stays where it was.
+    for k in 1..=30 {
+        core.on_odometry(&odometry(s + k * 100_000_000, 0.1 * k as f64, 0.0, 1.0))
+            .unwrap();
+    }
+    let map = core.costmap();
+    assert_eq!(
+        i64::from(map.header.stamp.sec),
+        4,
+        "the map's stamp is the odometry's"
+    );
+    assert_eq!(evidence(&core), s + 50_000_000);
+}
+
+#[test]
 fn a_height_step_is_lethal_and_flat_ground_is_not() {
     let mut core = SalonCostmap::new(small_map());
     let t = 1_000_000_000;
