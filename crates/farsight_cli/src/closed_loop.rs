@@ -122,7 +122,7 @@ impl ClosedLoopTableCommand {
             let cost = true_cost(&world, course.lethal_slope_rad());
             let referee = Referee::new(&course, &cost, ProtocolParams::default())?;
             let path = self.out.join(format!("overlay_{}.png", course.name));
-            episode_figure(&world, &cost, &referee, &reports, 1.0).save(&path)?;
+            episode_figure(&world, &cost, &referee, &reports, 0.5).save(&path)?;
         }
         print!("{markdown}");
         eprintln!("tables, results.json and overlays → {}", self.out.display());
