@@ -18,12 +18,9 @@ fn small(seed: u64) -> GeneratedWorld {
     .unwrap()
 }
 
-fn data(rel: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/dem")
-        .join(rel);
-    assert!(p.exists(), "test data {} is missing", p.display());
-    p
+/// A DEM under `../shared/data/dem`, or `None` (the test says SKIP) where the shared data is absent.
+fn data(rel: &str) -> Option<PathBuf> {
+    farsight_testkit::shared_data(&format!("dem/{rel}"))
 }
 
 #[test]
@@ -156,7 +153,9 @@ fn ascii_dem_reads_back_the_files_numbers_and_georeference() {
         "hugo_site.asc",
         "west_bijou_gully.asc",
     ] {
-        let path = data(&format!("landlab_asc/{name}"));
+        let Some(path) = data(&format!("landlab_asc/{name}")) else {
+            return;
+        };
         let (header, values) = parse_asc(&std::fs::read_to_string(&path).unwrap());
         let key = |k: &str| header.iter().find(|(n, _)| n == k).unwrap().1;
         let r = dem::read_esri_ascii(&path).unwrap();
@@ -181,8 +180,10 @@ fn ascii_dem_reads_back_the_files_numbers_and_georeference() {
             );
         }
     }
-    let srtm =
-        dem::read_esri_ascii(&data("landlab_asc/SRTMGL3_front_range_40.09_-105.55.asc")).unwrap();
+    let Some(srtm_path) = data("landlab_asc/SRTMGL3_front_range_40.09_-105.55.asc") else {
+        return;
+    };
+    let srtm = dem::read_esri_ascii(&srtm_path).unwrap();
     assert!(srtm.geographic);
     let o = srtm.origin.unwrap();
     assert!(
@@ -193,7 +194,9 @@ fn ascii_dem_reads_back_the_files_numbers_and_georeference() {
 
 #[test]
 fn ascii_dem_world_and_nodata() {
-    let path = data("landlab_asc/SRTMGL3_front_range_40.09_-105.55.asc");
+    let Some(path) = data("landlab_asc/SRTMGL3_front_range_40.09_-105.55.asc") else {
+        return;
+    };
     let world = dem::load_world(
         &path,
         &DemOptions {
@@ -216,7 +219,9 @@ fn ascii_dem_world_and_nodata() {
     let (lo, hi) = z.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     assert!(lo > 1800.0 && hi < 3800.0, "{lo}..{hi}");
     // hugo_site is ringed by nodata: an error names the file, a fill gives a world.
-    let hugo = data("landlab_asc/hugo_site.asc");
+    let Some(hugo) = data("landlab_asc/hugo_site.asc") else {
+        return;
+    };
     let opts = DemOptions {
         resolution_m: 5.0,
         origin: Some(GeoOrigin {
@@ -255,7 +260,9 @@ fn ascii_dem_world_and_nodata() {
 
 #[test]
 fn geotiff_dem_big_tujunga() {
-    let path = data("topotoolbox_bigtujunga_30m/srtm_bigtujunga30m_utm11.tif");
+    let Some(path) = data("topotoolbox_bigtujunga_30m/srtm_bigtujunga30m_utm11.tif") else {
+        return;
+    };
     let r = dem::read_geotiff_dem(&path).unwrap();
     assert_eq!((r.width, r.height), (1197, 643));
     assert!(!r.geographic);
