@@ -1,7 +1,8 @@
 //! mppi_controller over real DDS: with fresh odometry, cost map and waypoint it drives towards the waypoint
 //! at ≥ 20 Hz; when the cost map's evidence stops (the map still published, as salon_costmap's is when its
 //! LiDAR died) and when the cost map stops, it commands a stop within its deadline and names why in
-//! /diagnostics; with every input gone it keeps commanding a stop.
+//! /diagnostics; with every input gone it keeps commanding a stop; and stopped by SIGINT while driving, its last
+//! command is a stop.
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -195,5 +196,72 @@ async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
     assert!(
         silent.len() >= 40 && silent.iter().all(|&s| s == 0.0),
         "{silent:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn its_last_command_before_it_exits_is_a_stop() {
+    farsight_testkit::isolated_dds_domain();
+    let mut shell =
+        Shell::<NoParams>::start("inputs", RosArgs::parse(["inputs".to_owned()]).unwrap()).unwrap();
+    let odom = shell
+        .publisher::<Odometry>("/odom", qos::sensor_data())
+        .unwrap();
+    let costmaps = shell
+        .publisher::<CostMap>("/salon/costmap", qos::sensor_data())
+        .unwrap();
+    let waypoints = shell
+        .publisher::<PoseStamped>("/frontier/waypoint", qos::commands())
+        .unwrap();
+    let commands = shell
+        .subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())
+        .unwrap();
+    let mut controller = Command::new(bin("mppi_controller"))
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Driving on fresh inputs for 4 s, then SIGINT while the inputs go on.
+    let start = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_millis(50));
+    let mut received: Vec<(f64, f32)> = Vec::new();
+    let mut interrupted_at = None;
+    while start.elapsed() < Duration::from_secs(6) {
+        tick.tick().await;
+        let t = start.elapsed().as_secs_f64();
+        odom.async_publish(odometry()).await.unwrap();
+        waypoints.async_publish(waypoint()).await.unwrap();
+        costmaps
+            .async_publish(costmap(header("odom").stamp))
+            .await
+            .unwrap();
+        if t > 4.0 && interrupted_at.is_none() {
+            Command::new("kill")
+                .args(["-INT", &controller.id().to_string()])
+                .status()
+                .unwrap();
+            interrupted_at = Some(t);
+        }
+        while let Ok(Some((cmd, _))) = commands.take() {
+            received.push((t, cmd.drive.speed));
+        }
+    }
+    let status = controller.wait().unwrap();
+    assert!(status.success(), "mppi_controller ended with {status}");
+    let interrupted_at = interrupted_at.unwrap();
+    let before: Vec<f32> = received
+        .iter()
+        .filter(|(t, _)| (3.0..interrupted_at).contains(t))
+        .map(|&(_, v)| v)
+        .collect();
+    assert!(
+        !before.is_empty() && before.iter().all(|&v| v > 0.5),
+        "it was driving: {before:?}"
+    );
+    let last = received.last().unwrap();
+    assert!(
+        last.0 >= interrupted_at && last.1 == 0.0,
+        "the last command ({:.2} m/s at {:.2} s, SIGINT at {interrupted_at:.2} s) is a stop",
+        last.1,
+        last.0
     );
 }

@@ -355,17 +355,6 @@ pub fn system_now_ns() -> i64 {
     ros2_client::ros_time::SystemTime::now().to_nanos()
 }
 
-/// Resolves when SIGINT or SIGTERM arrives.
-pub async fn shutdown_signal() {
-    use tokio::signal::unix::{SignalKind, signal};
-    let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler");
-    let mut int = signal(SignalKind::interrupt()).expect("SIGINT handler");
-    tokio::select! {
-        _ = term.recv() => tracing::info!("SIGTERM: shutting down"),
-        _ = int.recv() => tracing::info!("SIGINT: shutting down"),
-    }
-}
-
 fn init_logging(level: tracing::Level) {
     // RustDDS warns on every datagram over 1500 B (normal for large messages); ros2-client logs each topic
     // it creates at info. Neither is news to the operator.
@@ -383,13 +372,48 @@ fn init_logging(level: tracing::Level) {
         .try_init();
 }
 
+/// SIGINT or SIGTERM as a future, its handlers installed now (before the first poll), so that a signal that
+/// arrives early is not the default action (death without a word).
+fn shutdown_now() -> Shutdown {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler");
+    let mut int = signal(SignalKind::interrupt()).expect("SIGINT handler");
+    Box::pin(async move {
+        tokio::select! {
+            _ = term.recv() => tracing::info!("SIGTERM: shutting down"),
+            _ = int.recv() => tracing::info!("SIGINT: shutting down"),
+        }
+    })
+}
+
+/// Resolves on SIGINT or SIGTERM (see [`run_with_shutdown`]).
+pub type Shutdown = std::pin::Pin<Box<dyn Future<Output = ()> + Send>>;
+
+type BodyResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
 /// The whole life of a node process: arguments, logging, parameters, the graph, then `body` until it ends
 /// or SIGINT/SIGTERM. Any error is printed as one line and the process exits with status 2.
 pub fn run<P, F, Fut>(default_name: &str, body: F) -> ExitCode
 where
     P: NodeParams,
     F: FnOnce(Shell<P>) -> Fut,
-    Fut: Future<Output = Result<(), Box<dyn std::error::Error + Send + Sync>>>,
+    Fut: Future<Output = BodyResult>,
+{
+    run_with_shutdown(default_name, |shell, shutdown| async move {
+        tokio::select! {
+            result = body(shell) => result,
+            _ = shutdown => Ok(()),
+        }
+    })
+}
+
+/// As [`run`], for a node that must act before it exits (mppi_controller's last command is a stop): `body`
+/// gets the SIGINT/SIGTERM future and must return soon after it resolves.
+pub fn run_with_shutdown<P, F, Fut>(default_name: &str, body: F) -> ExitCode
+where
+    P: NodeParams,
+    F: FnOnce(Shell<P>, Shutdown) -> Fut,
+    Fut: Future<Output = BodyResult>,
 {
     let outcome = (|| {
         let args = RosArgs::parse(std::env::args())?;
@@ -399,12 +423,10 @@ where
         let mut participant: Option<Context> = None;
         let runtime = tokio::runtime::Runtime::new()?;
         runtime.block_on(async {
+            let shutdown = shutdown_now();
             let shell = Shell::<P>::start(default_name, args)?;
             participant = Some(shell.context.clone());
-            tokio::select! {
-                result = body(shell) => result,
-                _ = shutdown_signal() => Ok(()),
-            }
+            body(shell, shutdown).await
         })
     })();
     match outcome {

@@ -330,6 +330,11 @@ impl Controller {
         Ok(out)
     }
 
+    /// The last command before the node exits: speed 0, the steering kept.
+    pub fn final_stop(&mut self, now_ns: i64) -> Output {
+        self.command(now_ns, 0.0, self.last_steering)
+    }
+
     /// Straight back at the recovery speed; the plan is void once the vehicle has moved.
     fn back_up(&mut self, now_ns: i64, backed_m: f64) -> Output {
         self.status = Status::Recovering { backed_m };

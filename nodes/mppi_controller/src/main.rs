@@ -62,9 +62,9 @@ fn spawn_reader<T: farsight_msgs::RosMessage>(
 }
 
 fn main() -> std::process::ExitCode {
-    farsight_node::run(
+    farsight_node::run_with_shutdown(
         "mppi_controller",
-        |mut shell: Shell<MppiParams>| async move {
+        |mut shell: Shell<MppiParams>, mut shutdown| async move {
             let params = shell.params.borrow().clone();
             let controller = Arc::new(Mutex::new(Controller::new(&params)));
             let odom = shell.subscription::<Odometry>(ODOM, qos::sensor_data())?;
@@ -131,7 +131,19 @@ fn main() -> std::process::ExitCode {
             let mut last_state = None;
             let mut next_status_ns = 0;
             loop {
-                timer.tick().await;
+                tokio::select! {
+                    _ = timer.tick() => {}
+                    _ = &mut shutdown => {
+                        // The vehicle is not left to the bridge's watchdog: the last command is a stop.
+                        let stop = controller.lock().expect("controller").final_stop(shell.now_ns());
+                        if let Err(e) = cmd.async_publish(stop.command).await {
+                            tracing::warn!("{cmd_topic}: the final stop was not published: {e:?}");
+                        }
+                        // The DDS writer sends from its own thread: give it the time to, before exiting.
+                        tokio::time::sleep(Duration::from_millis(200)).await;
+                        return Ok(());
+                    }
+                }
                 let (now, wall) = (shell.now_ns(), system_now_ns());
                 let (out, status) = tokio::task::block_in_place(|| {
                     let mut c = controller.lock().expect("controller");

@@ -77,17 +77,27 @@ impl NodeParams for SimParams {
             "step_hz",
             "10..=1000 Hz",
         )?;
-        for (key, hz) in [
-            ("imu_hz", self.imu_hz),
-            ("odom_hz", self.odom_hz),
-            ("gps_hz", self.gps_hz),
-            ("camera_hz", self.camera_hz),
-            ("lidar_hz", self.lidar_hz),
+        // The camera and the LiDAR may be off (0): a world without frames steps far faster, and a test can
+        // stand for a dead sensor. Odometry, IMU and GPS are the vehicle's own.
+        for (key, hz, may_be_off) in [
+            ("imu_hz", self.imu_hz, false),
+            ("odom_hz", self.odom_hz, false),
+            ("gps_hz", self.gps_hz, false),
+            ("camera_hz", self.camera_hz, true),
+            ("lidar_hz", self.lidar_hz, true),
         ] {
+            let divides = hz >= 1 && hz <= self.step_hz && self.step_hz % hz == 0;
             ensure(
-                hz >= 1 && hz <= self.step_hz && self.step_hz % hz == 0,
+                divides || (may_be_off && hz == 0),
                 key,
-                format!("a rate in Hz that divides step_hz = {}", self.step_hz),
+                if may_be_off {
+                    format!(
+                        "0 (off) or a rate in Hz that divides step_hz = {}",
+                        self.step_hz
+                    )
+                } else {
+                    format!("a rate in Hz that divides step_hz = {}", self.step_hz)
+                },
             )?;
         }
         ensure(
@@ -116,6 +126,19 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(bad.validate().unwrap_err().key, "camera_hz");
+        // The camera and the LiDAR may be off; the vehicle's own sensors may not.
+        SimParams {
+            camera_hz: 0,
+            lidar_hz: 0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap();
+        let off = SimParams {
+            imu_hz: 0,
+            ..Default::default()
+        };
+        assert_eq!(off.validate().unwrap_err().key, "imu_hz");
         let bad = SimParams {
             time_mode: "slow".into(),
             ..Default::default()
