@@ -18,6 +18,7 @@ use farsight_msgs::{
     std_msgs::msg::Header,
 };
 use farsight_node::{NoParams, RosArgs, Shell, qos, system_now_ns};
+use ros2_client::{Publisher, Subscription};
 use tokio::time::Instant;
 
 fn header(frame: &str) -> Header {
@@ -76,23 +77,44 @@ fn waypoint() -> PoseStamped {
     }
 }
 
+/// The controller's inputs and its commands, on a node of the test's own.
+struct Peer {
+    shell: Shell<NoParams>,
+    odom: Publisher<Odometry>,
+    costmaps: Publisher<CostMap>,
+    waypoints: Publisher<PoseStamped>,
+    commands: Subscription<AckermannDriveStamped>,
+}
+
+impl Peer {
+    fn start() -> Self {
+        let mut shell =
+            Shell::<NoParams>::start("inputs", RosArgs::parse(["inputs".to_owned()]).unwrap())
+                .unwrap();
+        Self {
+            odom: shell.publisher("/odom", qos::sensor_data()).unwrap(),
+            costmaps: shell
+                .publisher("/salon/costmap", qos::sensor_data())
+                .unwrap(),
+            waypoints: shell
+                .publisher("/frontier/waypoint", qos::commands())
+                .unwrap(),
+            commands: shell.subscription("/viking/cmd", qos::commands()).unwrap(),
+            shell,
+        }
+    }
+}
+
 #[tokio::test(flavor = "multi_thread")]
 async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
     farsight_testkit::isolated_dds_domain();
-    let mut shell =
-        Shell::<NoParams>::start("inputs", RosArgs::parse(["inputs".to_owned()]).unwrap()).unwrap();
-    let odom = shell
-        .publisher::<Odometry>("/odom", qos::sensor_data())
-        .unwrap();
-    let costmaps = shell
-        .publisher::<CostMap>("/salon/costmap", qos::sensor_data())
-        .unwrap();
-    let waypoints = shell
-        .publisher::<PoseStamped>("/frontier/waypoint", qos::commands())
-        .unwrap();
-    let commands = shell
-        .subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())
-        .unwrap();
+    let Peer {
+        mut shell,
+        odom,
+        costmaps,
+        waypoints,
+        commands,
+    } = Peer::start();
     let diagnostics = shell
         .subscription::<DiagnosticArray>("/diagnostics", qos::default())
         .unwrap();
@@ -202,20 +224,14 @@ async fn drives_on_fresh_inputs_and_stops_on_stale_ones() {
 #[tokio::test(flavor = "multi_thread")]
 async fn its_last_command_before_it_exits_is_a_stop() {
     farsight_testkit::isolated_dds_domain();
-    let mut shell =
-        Shell::<NoParams>::start("inputs", RosArgs::parse(["inputs".to_owned()]).unwrap()).unwrap();
-    let odom = shell
-        .publisher::<Odometry>("/odom", qos::sensor_data())
-        .unwrap();
-    let costmaps = shell
-        .publisher::<CostMap>("/salon/costmap", qos::sensor_data())
-        .unwrap();
-    let waypoints = shell
-        .publisher::<PoseStamped>("/frontier/waypoint", qos::commands())
-        .unwrap();
-    let commands = shell
-        .subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())
-        .unwrap();
+    let Peer {
+        // Kept: the node's participant carries the publishers.
+        shell: _shell,
+        odom,
+        costmaps,
+        waypoints,
+        commands,
+    } = Peer::start();
     let mut controller = Command::new(bin("mppi_controller"))
         .stdout(Stdio::null())
         .spawn()
