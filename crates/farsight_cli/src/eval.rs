@@ -12,7 +12,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use farsight_bag::BagReader;
 use farsight_eval::{
-    GoalTask, PathRaster, PixelTruth, Report, Settings, SplitTally, ground_truth_mask,
+    GoalTask, PathOutcome, PathRaster, PixelTruth, Report, Settings, SplitTally, ground_truth_mask,
 };
 use farsight_fmm::{Grid, Point, TravelTime, travel_time_from_point};
 use farsight_label::frontier::FrontierRule;
@@ -400,22 +400,26 @@ impl EvalCommand {
                     let (_, k) = frontier_values(&layout, truth_scores, goal.1, self.goal_sigma);
                     outcomes.push(judge(goal, k.map_or(goal.1, |k| layout.centre(k))));
                 }
-                let least_regret = |bins: &mut dyn Iterator<Item = usize>| {
-                    bins.filter_map(|b| judge(goal, layout.centre(b)))
+                // Every heading in view judged once (the true frontiers are among them): the least regret of
+                // the frontiers bounds any choice among them, that of all bounds any choice in view.
+                let in_view: Vec<(usize, Option<PathOutcome>)> = (0..bins.count)
+                    .filter(|&b| visible[b])
+                    .map(|b| (b, judge(goal, layout.centre(b))))
+                    .collect();
+                let least_regret = |keep: &dyn Fn(usize) -> bool| {
+                    in_view
+                        .iter()
+                        .filter(|&&(b, _)| keep(b))
+                        .filter_map(|&(_, outcome)| outcome)
                         .min_by(|a, b| a.regret.total_cmp(&b.regret))
                 };
                 // Without a true frontier in view, as True P, at the goal.
-                outcomes.push(
-                    least_regret(&mut (0..bins.count).filter(|&b| frontier[b]))
-                        .or_else(|| judge(goal, goal.1)),
-                );
-                outcomes.push(least_regret(&mut (0..bins.count).filter(|&b| visible[b])));
-                let in_view: Vec<f64> = (0..bins.count)
-                    .filter(|&b| visible[b])
-                    .map(|b| layout.centre(b))
-                    .collect();
+                outcomes.push(least_regret(&|b| frontier[b]).or_else(|| judge(goal, goal.1)));
+                outcomes.push(least_regret(&|_| true));
                 let half_bin = 0.5 * f64::from(layout.angle_increment);
-                let goal_in_view = in_view.iter().any(|&h| (h - goal.1).abs() <= half_bin);
+                let goal_in_view = in_view
+                    .iter()
+                    .any(|&(b, _)| (layout.centre(b) - goal.1).abs() <= half_bin);
                 tally.add_outcomes(&outcomes, goal_in_view);
             }
         }
