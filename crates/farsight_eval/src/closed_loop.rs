@@ -6,6 +6,7 @@ use serde_json::{Value, json};
 use farsight_courses::{EpisodeReport, Outcome, Reason};
 
 use crate::table::{Better, Table, TableError};
+use crate::tally::Summary;
 
 /// One drive of one method on one course with one seed.
 #[derive(Debug, Clone)]
@@ -35,14 +36,11 @@ pub fn courses(drives: &[Drive]) -> Vec<String> {
 
 /// Mean and sample standard deviation (`None` below two values).
 fn mean_sd(values: &[f64]) -> (Option<f64>, Option<f64>) {
-    let n = values.len() as f64;
-    if values.is_empty() {
-        return (None, None);
-    }
-    let mean = values.iter().sum::<f64>() / n;
-    let sd = (values.len() > 1)
-        .then(|| (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
-    (Some(mean), sd)
+    let summary = Summary::of(values);
+    (
+        summary.map(|s| s.mean),
+        summary.and_then(|s| s.standard_deviation),
+    )
 }
 
 fn count(report: &EpisodeReport, reason: Reason) -> usize {

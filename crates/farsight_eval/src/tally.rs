@@ -173,11 +173,12 @@ impl SplitTally {
     }
 }
 
-/// A mean with its standard error (sample standard deviation / √n).
+/// A mean with its sample standard deviation and its standard error (standard deviation / √n).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
     pub mean: f64,
-    /// `None` below two values.
+    /// `None` below two values, as `standard_error`.
+    pub standard_deviation: Option<f64>,
     pub standard_error: Option<f64>,
     pub n: usize,
 }
@@ -190,13 +191,12 @@ impl Summary {
             return None;
         }
         let mean = values.iter().sum::<f64>() / n as f64;
-        let standard_error = (n > 1).then(|| {
-            let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-            (variance / n as f64).sqrt()
-        });
+        let variance = (n > 1)
+            .then(|| values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64);
         Some(Self {
             mean,
-            standard_error,
+            standard_deviation: variance.map(f64::sqrt),
+            standard_error: variance.map(|v| (v / n as f64).sqrt()),
             n,
         })
     }
@@ -318,10 +318,12 @@ mod tests {
         assert_eq!((s.mean, s.n), (2.5, 4));
         // Sample variance 5/3; standard error √(5/3 / 4).
         assert!((s.standard_error.unwrap() - (5.0f64 / 12.0).sqrt()).abs() < 1e-15);
+        assert!((s.standard_deviation.unwrap() - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert_eq!(
             Summary::of(&[0.3]),
             Some(Summary {
                 mean: 0.3,
+                standard_deviation: None,
                 standard_error: None,
                 n: 1
             })
