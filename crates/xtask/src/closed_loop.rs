@@ -9,7 +9,7 @@ use std::process::{Command, Stdio};
 use anyhow::{Context, Result, bail};
 
 use crate::dataset::replace_between;
-use crate::{root, run, with_env};
+use crate::{root, run, sim_launch};
 
 /// How a method drives: its decoder (none for NFE, `use_frontiers:=false`), and whether on the true local
 /// map instead of SALON's (an oracle row: what is left is the frontier choice's and the controller's).
@@ -162,22 +162,12 @@ fn drive(
 ) -> Result<()> {
     let name = course.file_stem().unwrap_or_default().to_string_lossy();
     let log = std::fs::File::create(dir.join(format!("{name}.log")))?;
-    let mut launch = Command::new(root().join("tests/netns-run"));
+    let mut launch = sim_launch(bin, ort, course, dir, limit_s);
     launch
-        .arg("timeout")
-        .args(["--signal=INT", "--kill-after=20"])
-        .arg(limit_s.to_string())
-        .arg(bin.join("farsight"))
-        .args(["launch", "launch_specs/sim.launch.yaml"])
-        .arg(format!("course:={}", course.display()))
-        .arg(format!("report_dir:={}", dir.display()))
         .arg(format!("noise_seed:={seed}"))
         .args(method.launch_args())
-        .arg("--bin-dir")
-        .arg(bin)
         .stdout(Stdio::from(log.try_clone()?))
         .stderr(Stdio::from(log));
-    with_env(&mut launch, ort);
     // `timeout` (124) cuts a drive short; viking_sim still writes the unfinished report on SIGINT.
     let status = launch.status()?;
     if !status.success() && status.code() != Some(124) {

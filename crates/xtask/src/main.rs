@@ -370,6 +370,25 @@ fn build_sim_graph() -> Result<PathBuf> {
     Ok(root().join("target/release"))
 }
 
+/// `farsight launch launch_specs/sim.launch.yaml` on `course`, its report into `report_dir`, in a fresh network
+/// namespace and stopped with SIGINT after `limit_s` (viking_sim still writes the unfinished report then); the
+/// caller adds launch arguments and runs it.
+fn sim_launch(bin: &Path, ort: &Path, course: &Path, report_dir: &Path, limit_s: u64) -> Command {
+    let mut launch = Command::new(root().join("tests/netns-run"));
+    launch
+        .arg("timeout")
+        .args(["--signal=INT", "--kill-after=20"])
+        .arg(limit_s.to_string())
+        .arg(bin.join("farsight"))
+        .args(["launch", "--bin-dir"])
+        .arg(bin)
+        .arg("launch_specs/sim.launch.yaml")
+        .arg(format!("course:={}", course.display()))
+        .arg(format!("report_dir:={}", report_dir.display()));
+    with_env(&mut launch, ort);
+    launch
+}
+
 fn demo(course: &Path, limit_s: u64) -> Result<()> {
     let ort = setup()?;
     let bin = build_sim_graph()?;
@@ -382,19 +401,7 @@ fn demo(course: &Path, limit_s: u64) -> Result<()> {
         "xtask: driving {} with launch_specs/sim.launch.yaml in a private network namespace (at most {limit_s} s)",
         course.display()
     );
-    let mut launch = Command::new(root().join("tests/netns-run"));
-    launch
-        .arg("timeout")
-        .args(["--signal=INT", "--kill-after=20"])
-        .arg(limit_s.to_string())
-        .arg(bin.join("farsight"))
-        .args(["launch", "launch_specs/sim.launch.yaml"])
-        .arg(format!("course:={}", course.display()))
-        .arg(format!("report_dir:={}", reports.display()))
-        .arg("--bin-dir")
-        .arg(&bin);
-    with_env(&mut launch, &ort);
-    let status = launch.status()?;
+    let status = sim_launch(&bin, &ort, course, &reports, limit_s).status()?;
     // viking_sim ends the launch when the episode is over; `timeout` (124) means it was cut short, and
     // viking_sim still wrote the unfinished report on SIGINT.
     let report = reports.join(format!("{name}.json"));
