@@ -265,9 +265,37 @@ impl Context<'_> {
         Ok(())
     }
 
+    /// A `respawn`, `if` or `unless` value: a YAML bool, or text that substitutes to one.
+    fn boolean(&self, spanned: &Spanned<BoolOrText>, key: &str) -> Result<bool, Problem> {
+        match &spanned.value {
+            BoolOrText::Bool(b) => Ok(*b),
+            BoolOrText::Text(text) => {
+                let text = self.expand(text, at(spanned))?;
+                parse_bool(&text).ok_or_else(|| {
+                    (
+                        at(spanned),
+                        format!("{key} must be true or false, not `{text}`"),
+                    )
+                })
+            }
+        }
+    }
+
     fn add_node(&mut self, node: &Spanned<NodeDecl>) -> Result<(), Problem> {
         let decl = &node.value;
         let whole = at(node);
+        // As ros2 launch, a node whose condition fails is not looked at further.
+        let wanted = match &decl.if_ {
+            Some(c) => self.boolean(c, "if")?,
+            None => true,
+        };
+        let unwanted = match &decl.unless {
+            Some(c) => self.boolean(c, "unless")?,
+            None => false,
+        };
+        if !wanted || unwanted {
+            return Ok(());
+        }
         // `pkg` only says where ros2 launch would look for `exec`; it is required so the file stays valid there.
         self.subst(required(&decl.pkg, "pkg", "node", whole)?)?;
         let exec_decl = required(&decl.exec, "exec", "node", whole)?;
@@ -316,18 +344,7 @@ impl Context<'_> {
 
         let respawn = match &decl.respawn {
             None => false,
-            Some(spanned) => match &spanned.value {
-                BoolOrText::Bool(b) => *b,
-                BoolOrText::Text(text) => {
-                    let text = self.expand(text, at(spanned))?;
-                    parse_bool(&text).ok_or_else(|| {
-                        (
-                            at(spanned),
-                            format!("respawn must be true or false, not `{text}`"),
-                        )
-                    })?
-                }
-            },
+            Some(spanned) => self.boolean(spanned, "respawn")?,
         };
         let respawn_delay = match &decl.respawn_delay {
             None => Duration::ZERO,

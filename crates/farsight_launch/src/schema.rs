@@ -52,6 +52,11 @@ pub(crate) struct NodeDecl {
     /// `shutdown`: when this node ends (and is not respawned), the whole launch stops, as ros2 launch's
     /// `on_exit="shutdown"`.
     pub on_exit: Option<Spanned<String>>,
+    /// ros2 launch's conditions: the node is launched only if `if` is true and `unless` is false (`true`,
+    /// `false`, `1`, `0`, after substitution), e.g. `if: $(var with_oracle)`.
+    #[serde(rename = "if")]
+    pub if_: Option<Spanned<BoolOrText>>,
+    pub unless: Option<Spanned<BoolOrText>>,
     /// ros2 launch's `screen`/`log` choice; farsight always forwards output, prefixed, to its own stdout/stderr.
     #[serde(rename = "output")]
     pub _output: Option<IgnoredAny>,

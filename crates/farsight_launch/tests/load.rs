@@ -151,6 +151,36 @@ fn a_minimal_node_gets_no_namespace_and_no_respawn() {
     assert_eq!(node.fully_qualified_name(), "/solo");
 }
 
+/// ros2 launch's `if`/`unless` on a node: only the nodes whose conditions hold are launched; a condition
+/// that is not a boolean is an error naming it.
+#[test]
+fn if_and_unless_choose_the_nodes_launched() {
+    let repo = Repo::new();
+    let yaml = r#"launch:
+- arg: {name: oracle, default: "false"}
+- node: {pkg: p, exec: talker, name: always}
+- node: {pkg: p, exec: talker, name: with_oracle, if: $(var oracle)}
+- node: {pkg: p, exec: talker, name: without_oracle, unless: $(var oracle)}
+- node: {pkg: p, exec: talker, name: never, if: false}
+"#;
+    let names = |args: &[&str]| -> Vec<String> {
+        repo.load(yaml, args)
+            .unwrap()
+            .nodes
+            .iter()
+            .map(|n| n.name.clone())
+            .collect()
+    };
+    assert_eq!(names(&[]), ["always", "without_oracle"]);
+    assert_eq!(names(&["oracle:=true"]), ["always", "with_oracle"]);
+    assert_eq!(names(&["oracle:=1"]), ["always", "with_oracle"]);
+    let message = repo.error_at(yaml, &["oracle:=maybe"], 4, None);
+    assert!(
+        message.contains("if must be true or false, not `maybe`"),
+        "{message}"
+    );
+}
+
 #[test]
 fn typed_values_relative_files_and_order_are_kept() {
     let repo = Repo::new();
