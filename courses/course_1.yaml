@@ -23,5 +23,5 @@ start:
 goal:
   x: 32.6
   "y": -132.7
-time_limit_s: 150.0
+time_limit_s: 230.0
 goal_tolerance_m: 5.0

@@ -23,5 +23,5 @@ start:
 goal:
   x: 29.0
   "y": 227.8
-time_limit_s: 170.0
+time_limit_s: 280.0
 goal_tolerance_m: 5.0

@@ -23,5 +23,5 @@ start:
 goal:
   x: -12.8
   "y": -216.2
-time_limit_s: 200.0
+time_limit_s: 340.0
 goal_tolerance_m: 5.0

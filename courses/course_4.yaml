@@ -23,5 +23,5 @@ start:
 goal:
   x: -111.3
   "y": -156.6
-time_limit_s: 210.0
+time_limit_s: 360.0
 goal_tolerance_m: 5.0

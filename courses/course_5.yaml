@@ -23,5 +23,5 @@ start:
 goal:
   x: 108.1
   "y": -170.9
-time_limit_s: 210.0
+time_limit_s: 360.0
 goal_tolerance_m: 5.0

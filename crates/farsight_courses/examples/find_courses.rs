@@ -1,10 +1,19 @@
 //! Searches procedural worlds for courses that need a non-obvious decision and writes them as course files:
 //! start and goal on trails, 160–350 m apart, the expert arriving untouched and both baselines failing.
 //!
-//! `cargo run --release -p farsight_courses --example find_courses -- OUT_DIR [FIRST_SEED] [COUNT]`
+//! Names them `course_<FIRST_INDEX>.yaml` onwards (FIRST_INDEX defaults to 1, FIRST_SEED to 1, COUNT to 5).
+//! Each course's time limit is [`time_limit_s`] of its optimal path.
+//!
+//! `cargo run --release -p farsight_courses --example find_courses -- OUT_DIR [FIRST_SEED] [COUNT] [FIRST_INDEX]`
+//!
+//! With `--retime FILE...` it instead sets the time limit of existing course files by the same rule, keeping
+//! their worlds, starts and goals:
+//!
+//! `cargo run --release -p farsight_courses --example find_courses -- --retime courses/course_*.yaml`
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use farsight_courses::course::time_limit_s;
 use farsight_courses::evaluate::failed;
 use farsight_courses::{Course, Evaluation, Point2, Pose2, ProtocolParams, Referee, WorldSource};
 use farsight_world::generate::TrailKind;
@@ -25,12 +34,19 @@ const DRIVEN_M: [f64; 2] = [220.0, 420.0];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let out = PathBuf::from(
-        args.next()
-            .ok_or("usage: find_courses OUT_DIR [FIRST_SEED] [COUNT]")?,
-    );
+    let out = args.next().ok_or(
+        "usage: find_courses OUT_DIR [FIRST_SEED] [COUNT] [FIRST_INDEX] | find_courses --retime FILE...",
+    )?;
+    if out == "--retime" {
+        for file in args {
+            retime(Path::new(&file))?;
+        }
+        return Ok(());
+    }
+    let out = PathBuf::from(out);
     let first: u64 = args.next().map_or(Ok(1), |s| s.parse())?;
     let count: usize = args.next().map_or(Ok(5), |s| s.parse())?;
+    let first_index: usize = args.next().map_or(Ok(1), |s| s.parse())?;
     std::fs::create_dir_all(&out)?;
     let mut found = 0;
     for seed in first.. {
@@ -110,8 +126,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if !(DRIVEN_M[0]..=DRIVEN_M[1]).contains(&path.length_m) {
                     continue;
                 }
-                // Time for the expert at 4 m/s, half as much again, and a minute for the operator.
-                course.time_limit_s = (1.5 * path.length_m / 4.0 / 10.0).ceil() * 10.0 + 60.0;
+                course.time_limit_s = time_limit_s(path.length_m);
                 let eval = Evaluation::run(
                     &course,
                     generated.world.clone(),
@@ -121,13 +136,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if !eval.needs_a_decision() {
                     continue;
                 }
-                course.name = format!("course_{}", found + 1);
+                course.name = format!("course_{}", first_index + found);
                 let file = out.join(format!("{}.yaml", course.name));
                 std::fs::write(&file, course.to_yaml())?;
                 println!(
-                    "{}: seed {seed}, {d:.0} m straight, optimal {:.0} m; straight {} interventions ({:?}), nearest trail {} ({:?}); failed {} {}",
+                    "{}: seed {seed}, {d:.0} m straight, optimal {:.0} m, limit {} s; straight {} interventions ({:?}), nearest trail {} ({:?}); failed {} {}",
                     file.display(),
                     path.length_m,
+                    course.time_limit_s,
                     eval.straight.interventions.len(),
                     eval.straight.outcome,
                     eval.nearest_trail.interventions.len(),
@@ -140,5 +156,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
+    Ok(())
+}
+
+/// Sets `file`'s time limit by [`time_limit_s`] of its optimal path and says whether the course still needs a
+/// decision (a longer limit may let a baseline arrive).
+fn retime(file: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let mut course = Course::load(file)?;
+    let world = course.world()?;
+    let cost = true_cost(&world, course.lethal_slope_rad());
+    // The referee's optimal path is `field.path_from(start)`, the path the search above times.
+    let length_m = Referee::new(&course, &cost, ProtocolParams::default())?
+        .optimal
+        .length_m;
+    let old = course.time_limit_s;
+    course.time_limit_s = time_limit_s(length_m);
+    let eval = Evaluation::run(
+        &course,
+        world,
+        course.lethal_slope_rad(),
+        ProtocolParams::default(),
+    )?;
+    // `to_yaml` drops comments: keep the file's header ones.
+    let header: String = std::fs::read_to_string(file)?
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(file, header + &course.to_yaml())?;
+    let seed = match &course.world {
+        WorldSource::Procedural(params) => params.seed.to_string(),
+        WorldSource::Dem { path, .. } => path.display().to_string(),
+    };
+    println!(
+        "{}: seed {seed}, {:.0} m straight, optimal {:.0} m, limit {old} s -> {} s; needs a decision {}",
+        file.display(),
+        course.straight_distance_m(),
+        length_m,
+        course.time_limit_s,
+        eval.needs_a_decision(),
+    );
     Ok(())
 }

@@ -10,6 +10,16 @@ use serde::{Deserialize, Serialize};
 /// The paper's goal radius.
 pub const DEFAULT_GOAL_TOLERANCE_M: f64 = 5.0;
 
+/// The speed the vehicle is meant to drive at, which course time limits are set from [m/s].
+pub const TARGET_SPEED_MPS: f64 = 4.0;
+
+/// The time limit of a course whose optimal path is `optimal_length_m` long [s]: three times the optimal
+/// path's time at [`TARGET_SPEED_MPS`], so that the limit never ends a drive that is still making progress,
+/// rounded up to 10 s, and a minute for the operator.
+pub fn time_limit_s(optimal_length_m: f64) -> f64 {
+    (3.0 * optimal_length_m / TARGET_SPEED_MPS / 10.0).ceil() * 10.0 + 60.0
+}
+
 /// A goal position in ENU.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Point2 {
@@ -185,6 +195,14 @@ time_limit_s: 300
         assert_eq!((params.seed, params.size_m), (42, [600.0, 400.0]));
         assert_eq!(params.trail_width_m, WorldParams::default().trail_width_m);
         assert_eq!(Course::parse(&c.to_yaml(), Path::new("c.yaml")).unwrap(), c);
+    }
+
+    #[test]
+    fn time_limit_is_three_optimal_drives_rounded_up_and_a_minute() {
+        // 301 m at 4 m/s is 75.25 s; three times that is 225.75 s, rounded up to 230 s, and 60 s.
+        assert_eq!(time_limit_s(301.0), 290.0);
+        // 400 m: 300 s exactly, not rounded up further.
+        assert_eq!(time_limit_s(400.0), 360.0);
     }
 
     #[test]

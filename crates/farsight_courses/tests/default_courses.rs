@@ -1,10 +1,12 @@
-//! The five default courses in `courses/` at the repository root: each is 160–350 m from start to goal, has an
-//! optimal path that the expert drives untouched, and defeats both baselines (driving straight, and following
+//! The ten default courses in `courses/` at the repository root (worlds 1–5 and 31–35, none a training
+//! world): each is 160–350 m from start to goal, has an optimal path that the expert drives untouched, a time
+//! limit of three optimal drives and a minute, and defeats both baselines (driving straight, and following
 //! the nearest trail greedily). This fails when the generator's worlds change under the courses: rerun the
 //! `find_courses` example then.
 
 use std::path::PathBuf;
 
+use farsight_courses::course::time_limit_s;
 use farsight_courses::evaluate::failed;
 use farsight_courses::{Course, Evaluation, Outcome, ProtocolParams};
 
@@ -22,7 +24,7 @@ fn course_files() -> Vec<PathBuf> {
 #[test]
 fn every_default_course_needs_a_decision() {
     let files = course_files();
-    assert_eq!(files.len(), 5, "{files:?}");
+    assert_eq!(files.len(), 10, "{files:?}");
     for file in files {
         let course = Course::load(&file).unwrap();
         let d = course.straight_distance_m();
@@ -39,6 +41,12 @@ fn every_default_course_needs_a_decision() {
         let end = optimal.points.last().unwrap();
         assert_eq!(*end, [course.goal.x, course.goal.y]);
         assert!(optimal.length_m >= d, "{}", course.name);
+        assert_eq!(
+            course.time_limit_s,
+            time_limit_s(optimal.length_m),
+            "{}: rerun `find_courses --retime`",
+            course.name
+        );
         assert_eq!(
             eval.expert.outcome,
             Outcome::Goal,

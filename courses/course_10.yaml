@@ -1,0 +1,27 @@
+name: course_10
+world:
+  procedural:
+    seed: 35
+    size_m:
+    - 512.0
+    - 512.0
+    resolution_m: 0.5
+    origin:
+      latitude_deg: 40.465
+      longitude_deg: -79.787
+      altitude_m: 300.0
+    forest_density: 0.4
+    water: 0.5
+    hills_amplitude_m: 9.0
+    rock_outcrops: 0.5
+    lethal_slope_rad: 0.44
+    trail_width_m: 3.0
+start:
+  x: -158.6
+  "y": -110.6
+  yaw: -0.023
+goal:
+  x: -9.1
+  "y": 179.7
+time_limit_s: 380.0
+goal_tolerance_m: 5.0
