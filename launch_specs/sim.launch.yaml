@@ -12,6 +12,10 @@ launch:
     default: lockstep
     description: realtime, fast or lockstep (the world waits for each camera frame's command)
 - arg:
+    name: lockstep
+    default: "true"
+    description: the nodes answer each camera frame once, from that frame (with time_mode lockstep a drive is causal and repeatable); false, they run on their timers
+- arg:
     name: camera
     default: 512x272
     description: camera resolution, 1024x544, 512x272 or 256x136
@@ -56,6 +60,10 @@ launch:
     default: /radio/features
     description: where salon_costmap reads the VFM features (likewise, a dead radio_features)
 - arg:
+    name: true_frontiers
+    default: "false"
+    description: evaluation only — oracle_frontiers publishes each frame's true frontiers in affordance_head's place
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -95,11 +103,12 @@ launch:
     - name: input_height
       value: $(var vfm_height)
     - name: threads
-      value: 1
+      value: 2
 - node:
     pkg: affordance_head
     exec: affordance_head
     name: affordance_head
+    unless: $(var true_frontiers)
     respawn: "true"
     respawn_delay: 2.0
     param:
@@ -111,6 +120,22 @@ launch:
     - name: decoder_path
       value: $(var decoder_path)
 - node:
+    pkg: oracle_frontiers
+    exec: oracle_frontiers
+    name: oracle_frontiers
+    if: $(var true_frontiers)
+    respawn: "true"
+    respawn_delay: 2.0
+    param:
+    - from: params/oracle_frontiers.yaml
+    - name: use_sim_time
+      value: true
+    - name: course
+      value: $(var course)
+    remap:
+    - from: /oracle/heading_scores
+      to: /affordance/heading_scores
+- node:
     pkg: salon_costmap
     exec: salon_costmap
     name: salon_costmap
@@ -120,6 +145,8 @@ launch:
     - from: params/salon_costmap.yaml
     - name: use_sim_time
       value: true
+    - name: lockstep
+      value: $(var lockstep)
     remap:
     - from: /lidar/points
       to: $(var salon_lidar_topic)
@@ -135,6 +162,8 @@ launch:
     - from: params/frontier_selector.yaml
     - name: use_sim_time
       value: true
+    - name: lockstep
+      value: $(var lockstep)
     - name: use_frontiers
       value: $(var use_frontiers)
 - node:
@@ -147,6 +176,8 @@ launch:
     - from: params/mppi_controller.yaml
     - name: use_sim_time
       value: true
+    - name: lockstep
+      value: $(var lockstep)
     remap:
     - from: /salon/costmap
       to: $(var costmap_topic)

@@ -7,6 +7,7 @@
     scores_timeout_s: 1.0        # heading scores older than this (stamp vs ROS time) are stale: goal heading
     use_frontiers: true          # false: always the goal heading (the paper's NFE baseline)
     rate_hz: 10.0                # most outputs per second, on odometry stamps [Hz]
+    lockstep: false              # viking_sim lockstep: one output per heading scores, from that frame
     fallback_bins: 72            # bins of V_k = D_k over the full circle when no scores are used
     map_to_odom:                 # tf map -> odom: odom's origin [m] and yaw [rad] in map (identity in the simulator)
       x: 0.0

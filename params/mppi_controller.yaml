@@ -20,6 +20,8 @@
     waypoint_timeout_s: 1.0       # ... the waypoint stamp [s]
     costmap_evidence_timeout_s: 1.0  # ... the cost map's evidence (info.map_load_time: its LiDAR and features) [s]
     receive_timeout_s: 2.0        # stop when any input was last received longer ago (wall clock) [s]
+    lockstep: false               # viking_sim lockstep: one command per frame, from that frame's inputs
+    lockstep_wait_s: 2.0          # ... a new stamp waits this long (wall) for the other inputs [s]
     vehicle:                      # the bicycle the rollouts drive (the Viking's values)
       wheelbase_m: 3.0
       max_steering_rad: 0.52
@@ -37,6 +39,7 @@
       lethal_threshold: 1.0       # cells at or above are lethal
       lethal_cost: 1000000.0      # per step with a body point on a lethal cell
       body_points_m: [0.0, 1.5, 3.0]  # forward offsets from base_link where the cost is read [m]
+      half_width_m: 0.75          # ... on the centre line and this far to either side: the Viking's footprint [m]
     goal_critic:                  # weight × mean distance to the waypoint
       weight: 1.0
     goal_angle_critic:            # weight × (1 - cos(terminal yaw - waypoint yaw)) near the waypoint

@@ -2,6 +2,7 @@
 /**/salon_costmap:
   ros__parameters:
     publish_hz: 5.0               # /salon/costmap and /salon/occupancy, wall clock [Hz]
+    lockstep: false               # viking_sim lockstep: publish once per FeatureMap instead
     map_cells: 200                # map_cells x map_cells cells around the vehicle, in odom_frame
     resolution: 0.5               # [m]
     odom_frame: odom

@@ -16,9 +16,10 @@ fn with_a_dead_lidar_or_dead_features_the_vehicle_does_not_move() {
         "salon_lidar_topic:=/dead/lidar",
         "salon_features_topic:=/dead/features",
     ] {
+        // The nodes on their timers, as on the vehicle (in lockstep a missing map is waited for each frame).
         let (report, wall) = drive_course(
             "courses/test/trail_60m_10s.yaml",
-            &[remap],
+            &[remap, "lockstep:=false"],
             Duration::from_secs(300),
         );
         println!(

@@ -16,7 +16,7 @@ use farsight_eval::{
 };
 use farsight_fmm::{Grid, Point, TravelTime, travel_time_from_point};
 use farsight_label::frontier::FrontierRule;
-use farsight_label::sample::{LabelParams, PoseLabels, PriorView, label_pose};
+use farsight_label::sample::{LabelParams, PoseLabels, PriorView, frontier_scores};
 use farsight_msgs::FeatureMap;
 use farsight_msgs::sensor_msgs::msg::CameraInfo;
 use farsight_prior::layers::Layer;
@@ -293,9 +293,6 @@ impl EvalCommand {
             let visible: Vec<bool> = (0..bins.count)
                 .map(|b| labels[[row.row, 0, b]].is_finite())
                 .collect();
-            let here = world.pixel([pose.x, pose.y]);
-            let ahead = world.pixel([pose.x + pose.yaw.cos(), pose.y + pose.yaw.sin()]);
-            let yaw_px = (here[1] - ahead[1]).atan2(ahead[0] - here[0]);
             let label_params = LabelParams {
                 radius_m: info.radius_m,
                 cell_m: info.cell_m,
@@ -307,21 +304,17 @@ impl EvalCommand {
                 },
             };
             // A pose the true map calls impassable (the vehicle grazing a lethal cell) has no true labels.
-            let Ok(truth) = label_pose(&world.view(), here, yaw_px, &[], &label_params) else {
+            let Ok((truth, true_frontiers)) = frontier_scores(
+                &world.view(),
+                |p| world.pixel(p),
+                [pose.x, pose.y],
+                pose.yaw,
+                &label_params,
+            ) else {
                 skipped += 1;
                 continue;
             };
             let frontier: Vec<bool> = truth.labels.frontier.iter().map(|&p| p > 0.0).collect();
-            // P_k as scores, NaN outside the view as affordance_head's are.
-            let true_frontiers: Vec<f32> = (0..bins.count)
-                .map(|b| {
-                    if visible[b] {
-                        truth.labels.frontier[b]
-                    } else {
-                        f32::NAN
-                    }
-                })
-                .collect();
             let vehicle = pose_on_ground(&world, pose.x, pose.y, pose.yaw)?;
             let mask = self.mask(&world, &hit_camera, &truth, &label_params.rule, &vehicle);
             let map = feature_map(&cache, features.slice(ndarray::s![row.row, .., .., ..]));

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use farsight_courses::planner::inflate_lethal;
+use farsight_courses::planner::{inflate_lethal, true_traversability};
 use farsight_record::{ExpertNoise, Perception, RecordParams, pick_drives, record_drive};
 use farsight_sensors::{Camera, Intrinsics, Pose};
 use farsight_world::products::{
@@ -118,16 +118,7 @@ fn write_truth(
         satellite.georef.width as usize,
         satellite.georef.height as usize,
     );
-    let data = (0..w * h)
-        .map(|i| {
-            let pixel = [(i % w) as f64 + 0.5, (i / w) as f64 + 0.5];
-            let [x, y] = satellite.georef.pixel_to_enu(&frame, pixel);
-            match truth.at(x, y) {
-                Some(&c) if c.is_finite() && !farsight_courses::planner::is_lethal(c) => 1.0 - c,
-                _ => 0.0,
-            }
-        })
-        .collect();
+    let data = true_traversability(truth, [w, h], |p| satellite.georef.pixel_to_enu(&frame, p));
     let dir = out.join("truth");
     create_dir(&dir)?;
     let layer = Layer::new(w, h, data)?;

@@ -18,5 +18,6 @@ pub use course::{Course, CourseError, Point2, Pose2, WorldSource};
 pub use evaluate::Evaluation;
 pub use planner::{CostToGo, Path, PlanError};
 pub use protocol::{
-    EpisodeRecorder, EpisodeReport, Intervention, Outcome, ProtocolParams, Reason, Referee, Step,
+    EpisodeRecorder, EpisodeReport, Intervention, Latency, Outcome, ProtocolParams, Reason,
+    Referee, Step,
 };

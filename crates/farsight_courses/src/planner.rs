@@ -26,6 +26,25 @@ pub fn is_lethal(cost: f32) -> bool {
     cost >= 1.0
 }
 
+/// The true traversability (1 − cost; 0 where lethal, unknown or off the map) at the centres of a north-up
+/// raster's `width`×`height` pixels, row-major, `pixel_to_enu` placing a pixel point in the cost map's
+/// frame: what `farsight eval` judges against (`truth/traversability.npy`) and `oracle_frontiers` plans on.
+pub fn true_traversability(
+    cost: &Grid<f32>,
+    [width, height]: [usize; 2],
+    pixel_to_enu: impl Fn([f64; 2]) -> [f64; 2],
+) -> Vec<f32> {
+    (0..width * height)
+        .map(|i| {
+            let [x, y] = pixel_to_enu([(i % width) as f64 + 0.5, (i / width) as f64 + 0.5]);
+            match cost.at(x, y) {
+                Some(&c) if c.is_finite() && !is_lethal(c) => 1.0 - c,
+                _ => 0.0,
+            }
+        })
+        .collect()
+}
+
 /// Marks every cell whose centre lies within `radius_m` of a lethal cell's centre as lethal, so that a point
 /// vehicle on the result keeps its whole footprint off lethal ground.
 pub fn inflate_lethal(cost: &Grid<f32>, radius_m: f64) -> Grid<f32> {

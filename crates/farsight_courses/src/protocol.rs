@@ -175,6 +175,37 @@ pub struct EpisodeReport {
     /// listens to the graph's cost map fills it in).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub costmap_agreement: Vec<crate::agreement::Agreement>,
+    /// Lockstep only: how long (wall clock) the graph took from each camera frame to its command.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub answer_latency: Option<Latency>,
+}
+
+/// A latency distribution: how many samples, the median, the 95th percentile and the largest [s].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Latency {
+    pub samples: usize,
+    pub p50_s: f64,
+    pub p95_s: f64,
+    pub max_s: f64,
+}
+
+impl Latency {
+    /// Nearest-rank percentiles of `samples`; `None` without any.
+    pub fn of(samples: &[f64]) -> Option<Self> {
+        if samples.is_empty() {
+            return None;
+        }
+        let mut sorted = samples.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let rank =
+            |p: f64| sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+        Some(Self {
+            samples: sorted.len(),
+            p50_s: rank(0.5),
+            p95_s: rank(0.95),
+            max_s: sorted[sorted.len() - 1],
+        })
+    }
 }
 
 impl EpisodeReport {
@@ -370,6 +401,7 @@ impl<R: std::ops::Deref<Target = Referee>> EpisodeRecorder<R> {
             start: self.referee.course.start,
             goal: [self.referee.course.goal.x, self.referee.course.goal.y],
             costmap_agreement: Vec::new(),
+            answer_latency: None,
         }
     }
 }
@@ -377,6 +409,19 @@ impl<R: std::ops::Deref<Target = Referee>> EpisodeRecorder<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn latency_percentiles_are_nearest_rank() {
+        let samples: Vec<f64> = (1..=20).rev().map(f64::from).collect();
+        let l = Latency::of(&samples).unwrap();
+        // Ranks ceil(0.5·20) = 10 and ceil(0.95·20) = 19 of 1..=20.
+        assert_eq!(
+            (l.samples, l.p50_s, l.p95_s, l.max_s),
+            (20, 10.0, 19.0, 20.0)
+        );
+        assert_eq!(Latency::of(&[0.25]).unwrap().p95_s, 0.25);
+        assert!(Latency::of(&[]).is_none());
+    }
     use crate::fixtures::{FORK, GOAL, POND, SOUTH_TRAIL_Y, START, referee};
 
     const SPEED: f64 = 4.0;

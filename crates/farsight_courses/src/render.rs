@@ -15,13 +15,14 @@ pub const INTERVENTION: [u8; 3] = [255, 30, 30];
 pub const START: [u8; 3] = [40, 255, 60];
 pub const GOAL: [u8; 3] = [255, 230, 0];
 /// Driven tracks, one colour per report in order.
-pub const TRACKS: [[u8; 3]; 6] = [
+pub const TRACKS: [[u8; 3]; 7] = [
     [255, 140, 0],
     [255, 0, 200],
     [255, 255, 255],
     [150, 90, 255],
     [0, 110, 255],
     [120, 60, 20],
+    [150, 150, 150],
 ];
 
 /// A north-up picture of an ENU rectangle.

@@ -229,6 +229,7 @@ mod tests {
             },
             goal: [0.0, 0.0],
             costmap_agreement: Vec::new(),
+            answer_latency: None,
         }
     }
 

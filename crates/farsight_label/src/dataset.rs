@@ -13,7 +13,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use farsight_bag::BagReader;
-use farsight_heading::{HeadingBins, HeadingTable, Intrinsics, Mount};
+use farsight_heading::{HeadingBins, Mount};
 use farsight_msgs::sensor_msgs::msg::{CameraInfo, Image};
 use farsight_prior::registration::{Alignment, LogTopics, nanoseconds, read_track};
 use farsight_satellite::Georef;
@@ -22,7 +22,7 @@ use image::RgbImage;
 
 use crate::frontier::FrontierRule;
 use crate::preview::preview;
-use crate::sample::{LabelParams, PriorView, label_pose};
+use crate::sample::{LabelParams, PriorView, label_pose, pixel_pose};
 
 /// What the dataset reads from each bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -170,11 +170,7 @@ pub fn write_dataset(
                     .push(skip("no odometry at its stamp".into()));
                 continue;
             };
-            let here = to_pixel([pose.x, pose.y]);
-            let (s, c) = pose.yaw.sin_cos();
-            let ahead = to_pixel([pose.x + c, pose.y + s]);
-            // Pixel rows grow southwards.
-            let yaw = (here[1] - ahead[1]).atan2(ahead[0] - here[0]);
+            let (here, yaw) = pixel_pose(to_pixel, [pose.x, pose.y], pose.yaw);
             let future = future_pixels(&track, stamp, &to_pixel, params.radius_m);
             let label_params = LabelParams {
                 radius_m: params.radius_m,
@@ -268,17 +264,11 @@ fn frontier_rule(
     params: &DatasetParams,
     bag: &Path,
 ) -> Result<FrontierRule, DatasetError> {
-    let camera = Intrinsics::from_k(&info.k, info.width, info.height);
-    let table = HeadingTable::new(camera, &params.mount, params.bins).map_err(|e| {
+    FrontierRule::for_camera(info, &params.mount, params.bins, params.min_distance_m).map_err(|e| {
         DatasetError::Camera {
             bag: bag.to_owned(),
             error: e.to_string(),
         }
-    })?;
-    Ok(FrontierRule {
-        bins: params.bins,
-        visible_bins: table.covered_bins(),
-        min_distance_m: params.min_distance_m,
     })
 }
 

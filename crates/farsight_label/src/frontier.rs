@@ -5,7 +5,8 @@
 //! traversability of the whole path, and when several paths fall into one bin the most traversable wins (the
 //! paper's optimistic rule). A*_k = P_k · C*_k (eq. 6 with both path probabilities taken as certain).
 
-use farsight_heading::HeadingBins;
+use farsight_heading::{HeadingBins, HeadingTable, Intrinsics, Mount, ProjectionError};
+use farsight_msgs::sensor_msgs::msg::CameraInfo;
 
 /// A traversability grid in metres: cell (c, r) covers x ∈ [c, c+1)·cell_m east and y ∈ [r, r+1)·cell_m
 /// *south* of the north-west corner (the satellite image's orientation). 0 is lethal.
@@ -108,6 +109,31 @@ pub struct FrontierRule {
 }
 
 impl FrontierRule {
+    /// The rule for the headings a camera sees: `camera` is the CameraInfo of the image the model sees (after
+    /// radio_features' resize and crop or pad), `mount` camera_link in base_link.
+    pub fn for_camera(
+        camera: &CameraInfo,
+        mount: &Mount,
+        bins: HeadingBins,
+        min_distance_m: f64,
+    ) -> Result<Self, ProjectionError> {
+        let intrinsics = Intrinsics::from_k(&camera.k, camera.width, camera.height);
+        Ok(Self {
+            bins,
+            visible_bins: HeadingTable::new(intrinsics, mount, bins)?.covered_bins(),
+            min_distance_m,
+        })
+    }
+
+    /// Per-bin values as heading scores: kept in view, NaN outside it (as affordance_head's A_k are).
+    pub fn in_view(&self, values: &[f32]) -> Vec<f32> {
+        values
+            .iter()
+            .zip(&self.visible_bins)
+            .map(|(&v, &visible)| if visible { v } else { f32::NAN })
+            .collect()
+    }
+
     /// The frontier of a path given from the start outwards, or `None` if no point of it qualifies.
     pub fn frontier(
         &self,
@@ -190,17 +216,13 @@ pub fn heading_labels(
         frontier[f.bin] = 1.0;
         traversability[f.bin] = traversability[f.bin].max(f.traversability as f32);
     }
-    let affordance = (0..k)
-        .map(|b| {
-            if rule.visible_bins[b] {
-                frontier[b] * traversability[b]
-            } else {
-                f32::NAN
-            }
-        })
+    let affordance: Vec<f32> = frontier
+        .iter()
+        .zip(&traversability)
+        .map(|(p, c)| p * c)
         .collect();
     HeadingLabels {
-        affordance,
+        affordance: rule.in_view(&affordance),
         frontier,
         traversability,
         frontiers,

@@ -169,6 +169,36 @@ pub fn label_pose(
     })
 }
 
+/// A pose given in metres (ENU or odom: x east, y north, yaw counter-clockwise from x) on the prior's pixels,
+/// as [`label_pose`] takes it: `to_pixel` places a point; the yaw is that of the pixel step one metre ahead
+/// (pixel rows grow southwards).
+pub fn pixel_pose(
+    to_pixel: impl Fn([f64; 2]) -> [f64; 2],
+    [x, y]: [f64; 2],
+    yaw: f64,
+) -> ([f64; 2], f64) {
+    let here = to_pixel([x, y]);
+    let (s, c) = yaw.sin_cos();
+    let ahead = to_pixel([x + c, y + s]);
+    (here, (here[1] - ahead[1]).atan2(ahead[0] - here[0]))
+}
+
+/// The frontier labels of a pose given in metres (see [`pixel_pose`]), with no logged future, and P_k as
+/// heading scores: 1 where a path's frontier falls, 0 elsewhere in view, NaN outside it. On the true map
+/// these are the true frontiers (`farsight eval`'s, and the closed loop's oracle row, `oracle_frontiers`).
+pub fn frontier_scores(
+    prior: &PriorView,
+    to_pixel: impl Fn([f64; 2]) -> [f64; 2],
+    position: [f64; 2],
+    yaw: f64,
+    params: &LabelParams,
+) -> Result<(PoseLabels, Vec<f32>), FmmError> {
+    let (here, yaw) = pixel_pose(to_pixel, position, yaw);
+    let labels = label_pose(prior, here, yaw, &[], params)?;
+    let scores = params.rule.in_view(&labels.labels.frontier);
+    Ok((labels, scores))
+}
+
 /// The frontier of the logged future trajectory, cut where it leaves the goal circle.
 fn demonstration(
     crop: &TraversabilityGrid,

@@ -4,7 +4,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 use farsight_heading::HeadingBins;
 use farsight_label::frontier::FrontierRule;
-use farsight_label::sample::{LabelParams, PriorView, label_pose};
+use farsight_label::sample::{LabelParams, PriorView, frontier_scores, label_pose, pixel_pose};
 
 const W: usize = 300;
 const PIXEL_M: f64 = 0.5;
@@ -165,4 +165,64 @@ fn a_lake_ahead_hides_what_lies_beyond_it_and_the_demonstration_is_labelled() {
         d.heading
     );
     assert_eq!(out.labels.frontier[d.bin], 1.0);
+}
+
+#[test]
+fn the_only_corridor_out_holds_the_true_frontiers_and_the_scores_are_nan_outside_the_view() {
+    // Lethal everywhere but a 4 m corridor at 20° left of the vehicle's heading (north) out to 40 m, where an
+    // open ring (40–70 m) begins: every goal on the 60 m circle is reached through the corridor, and only
+    // points inside it are seen, so every frontier lies within its ±atan(2/40) ≈ ±2.9°.
+    let bearing = 20f64.to_radians();
+    let (s, c) = bearing.sin_cos();
+    let traversability = field(|[e, n]| {
+        // Along and across the corridor, which points north-west (heading north plus 20° to the left).
+        let (along, across) = (n * c - e * s, e * c + n * s);
+        let r = e.hypot(n);
+        let corridor = (0.0..=40.0).contains(&along) && across.abs() <= 2.0;
+        if corridor || (40.0..=70.0).contains(&r) {
+            0.8
+        } else {
+            0.0
+        }
+    });
+    let prior = PriorView {
+        width: W,
+        height: W,
+        pixel_m: PIXEL_M,
+        traversability: &traversability,
+    };
+    let bins = HeadingBins {
+        count: 128,
+        min: -FRAC_PI_2,
+        max: FRAC_PI_2,
+    };
+    let params = LabelParams {
+        goals: 256,
+        ..params(bins)
+    };
+    let to_pixel = |[e, n]: [f64; 2]| pixel(e, n);
+    // Facing north on a north-up raster is a pixel yaw of π/2 too.
+    let (here, yaw) = pixel_pose(to_pixel, [0.0, 0.0], FRAC_PI_2);
+    assert_eq!(here, pixel(0.0, 0.0));
+    assert!((yaw - FRAC_PI_2).abs() < 1e-12, "{yaw}");
+    let (labels, scores) =
+        frontier_scores(&prior, to_pixel, [0.0, 0.0], FRAC_PI_2, &params).unwrap();
+    let frontiers: Vec<usize> = (0..bins.count).filter(|&k| scores[k] == 1.0).collect();
+    assert!(!frontiers.is_empty());
+    let reach = (2.0f64 / 40.0).atan() + bins.increment();
+    for &k in &frontiers {
+        assert!(
+            (bins.centre(k) - bearing).abs() <= reach,
+            "frontier at {:.1}°",
+            bins.centre(k).to_degrees()
+        );
+    }
+    let visible = &params.rule.visible_bins;
+    for ((&score, &p), &seen) in scores.iter().zip(&labels.labels.frontier).zip(visible) {
+        if seen {
+            assert_eq!(score, p);
+        } else {
+            assert!(score.is_nan());
+        }
+    }
 }

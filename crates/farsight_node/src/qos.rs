@@ -10,6 +10,13 @@ pub fn sensor_data() -> QosProfile {
         .history(History::KeepLast { depth: 5 })
 }
 
+/// IMU and odometry where every sample counts (a Welch window, a pose buffer): best effort, as the drivers
+/// publish them, but a deep history on both sides, so that a burst (a simulator's ten IMU samples between
+/// two camera frames, sent within a millisecond) is not overwritten before it is sent or taken.
+pub fn sensor_stream() -> QosProfile {
+    sensor_data().history(History::KeepLast { depth: 200 })
+}
+
 /// Actuation commands and waypoints: reliable, keep only the newest; an old command must never be replayed.
 pub fn commands() -> QosProfile {
     QosProfile::publisher_default()

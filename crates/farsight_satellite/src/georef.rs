@@ -6,7 +6,7 @@
 //! origin, so drive logs registered by GPS and satellite pixels meet in the same metres.
 
 use farsight_vehicle::geodesy::{EnuFrame, Geodetic};
-use farsight_world::GeoOrigin;
+use farsight_world::{GeoOrigin, Grid};
 
 /// The sphere radius EPSG:3857 projects WGS84 latitude and longitude with (the WGS84 semi-major axis).
 pub const WEB_MERCATOR_R: f64 = 6_378_137.0;
@@ -36,6 +36,19 @@ pub struct Georef {
 }
 
 impl Georef {
+    /// A simulator raster on `grid`'s cells, north row first (as `write_grid_geotiff` writes one; the satellite
+    /// image too when it has the grid's resolution).
+    pub fn of_grid<T>(origin: GeoOrigin, grid: &Grid<T>) -> Self {
+        Self {
+            crs: Crs::LocalEnu(origin),
+            west: grid.origin[0],
+            north: grid.origin[1] + grid.size_m()[1],
+            scale: [grid.resolution; 2],
+            width: grid.width as u32,
+            height: grid.height as u32,
+        }
+    }
+
     /// Pixel → model coordinates.
     pub fn pixel_to_model(&self, [col, row]: [f64; 2]) -> [f64; 2] {
         [

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use farsight_satellite::{Crs, ReadError, SatelliteImage};
+use farsight_satellite::{Crs, Georef, ReadError, SatelliteImage};
 use farsight_testkit::{peer, run_ok, shared_data};
 use farsight_vehicle::geodesy::EnuFrame;
 use farsight_world::generate::{WorldParams, generate};
@@ -48,6 +48,24 @@ fn simulator_products_read_back_as_their_sidecar_says() {
     assert!(
         (p[0] - 128.0).abs() < 1e-9 && (p[1] - 160.0).abs() < 1e-9,
         "{p:?}"
+    );
+}
+
+#[test]
+fn a_satellite_image_at_the_world_resolution_is_georeferenced_as_the_world_grid() {
+    let g = generate(&WorldParams {
+        size_m: [128.0, 160.0],
+        resolution_m: 0.5,
+        ..WorldParams::default()
+    })
+    .unwrap();
+    let rgb = products::satellite_image(&g.world, &SatelliteParams::default());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("satellite.tif");
+    products::write_satellite_geotiff(&path, &g.world, &rgb).unwrap();
+    assert_eq!(
+        SatelliteImage::read(&path).unwrap().georef,
+        Georef::of_grid(g.world.origin, &g.world.materials)
     );
 }
 

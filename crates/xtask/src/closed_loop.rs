@@ -11,12 +11,14 @@ use anyhow::{Context, Result, bail};
 use crate::dataset::replace_between;
 use crate::{root, run, sim_launch};
 
-/// How a method drives: its decoder (none for NFE, `use_frontiers:=false`), and whether on the true local
-/// map instead of SALON's (an oracle row: what is left is the frontier choice's and the controller's).
+/// How a method drives: its decoder (none for NFE, `use_frontiers:=false`), whether on the true local map
+/// instead of SALON's, and whether on the true frontiers instead of a decoder's (the oracle rows: what is
+/// left is the frontier choice's and the controller's, or with both only the controller's).
 pub struct Method {
     pub name: String,
     pub decoder: Option<PathBuf>,
     pub true_map: bool,
+    pub true_frontiers: bool,
 }
 
 impl Method {
@@ -25,12 +27,14 @@ impl Method {
             name: name.to_owned(),
             decoder,
             true_map,
+            true_frontiers: false,
         }
     }
 
     /// Its arguments of `launch_specs/sim.launch.yaml`.
     fn launch_args(&self) -> Vec<String> {
         let mut args = match &self.decoder {
+            _ if self.true_frontiers => vec!["true_frontiers:=true".to_owned()],
             Some(decoder) => vec![format!("decoder_path:={}", decoder.display())],
             None => vec!["use_frontiers:=false".to_owned()],
         };
@@ -44,8 +48,8 @@ impl Method {
     }
 }
 
-/// Ours (the trained default decoder), LRN and DOS (from `cargo xtask evaluate`), NFE, the two oracle rows on
-/// the true local map (NFE and ours), then `extra`.
+/// Ours (the trained default decoder), LRN and DOS (from `cargo xtask evaluate`), NFE, the three oracle rows
+/// on the true local map (NFE, ours, the true frontiers), then `extra`.
 pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
     let ours = root().join("crates/farsight_decoder/trained/affordance_decoder_dinov2_vits14.onnx");
     let mut methods = vec![
@@ -55,6 +59,10 @@ pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
         Method::new("NFE", None, false),
         Method::new("NFE-true-map", None, true),
         Method::new("Ours-true-map", Some(ours), true),
+        Method {
+            true_frontiers: true,
+            ..Method::new("True-frontiers-true-map", None, true)
+        },
     ];
     for arg in extra {
         let (name, decoder) = arg
@@ -76,19 +84,38 @@ pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
     Ok(methods)
 }
 
-/// Drives each course × seed × method not driven yet into `out/drives/<method>/seed_<n>/`, then tabulates.
-pub fn closed_loop(
-    out: &Path,
-    farsight: &Path,
-    ort: &Path,
-    courses: &[PathBuf],
-    seeds: &[u64],
-    methods: &[Method],
-    limit_s: u64,
-) -> Result<()> {
+/// What `cargo xtask closed-loop` drives: every course × seed × method (of those named in `only`, if any),
+/// each drive cut after `limit_s` of wall time.
+pub struct Plan {
+    pub courses: Vec<PathBuf>,
+    pub seeds: Vec<u64>,
+    pub methods: Vec<Method>,
+    pub only: Vec<String>,
+    pub limit_s: u64,
+}
+
+/// Drives each drive of `plan` not driven yet into `out/drives/<method>/seed_<n>/`, then tabulates every
+/// method driven so far.
+pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Result<()> {
+    let Plan {
+        courses,
+        seeds,
+        methods,
+        only,
+        limit_s,
+    } = plan;
+    let limit_s = *limit_s;
+    if let Some(unknown) = only.iter().find(|o| !methods.iter().any(|m| &m.name == *o)) {
+        let names: Vec<&str> = methods.iter().map(|m| m.name.as_str()).collect();
+        bail!("--only {unknown}: no such method (there are {names:?})");
+    }
+    let driven: Vec<&Method> = methods
+        .iter()
+        .filter(|m| only.is_empty() || only.contains(&m.name))
+        .collect();
     let bin = farsight.parent().context("the farsight binary's folder")?;
     let drives = out.join("drives");
-    let total = courses.len() * seeds.len() * methods.len();
+    let total = courses.len() * seeds.len() * driven.len();
     let progress = indicatif::ProgressBar::new(total as u64).with_style(
         indicatif::ProgressStyle::with_template(
             "{prefix} [{bar:30}] {pos}/{len} drives, {elapsed} ({eta} left) {msg}",
@@ -102,7 +129,7 @@ pub fn closed_loop(
             .and_then(|s| s.to_str())
             .with_context(|| format!("{}: not a course file", course.display()))?;
         for &seed in seeds {
-            for method in methods {
+            for &method in &driven {
                 progress.set_message(format!("{} {name} seed {seed}", method.name));
                 let dir = drives.join(&method.name).join(format!("seed_{seed}"));
                 let report = dir.join(format!("{name}.json"));
@@ -131,7 +158,8 @@ pub fn closed_loop(
         .arg(&drives)
         .arg("-o")
         .arg(out);
-    for m in methods {
+    // Every method driven so far, not only this run's.
+    for m in methods.iter().filter(|m| drives.join(&m.name).is_dir()) {
         table.arg("--method").arg(&m.name);
     }
     for c in courses {

@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod ablation;
 mod closed_loop;
 mod dataset;
+mod latency;
 
 #[derive(Parser)]
 #[command(about = "farsight project tasks")]
@@ -65,7 +66,7 @@ enum Task {
         /// Where `cargo xtask evaluate` left LRN's and DOS's decoders.
         #[arg(long, default_value = "data")]
         data: PathBuf,
-        /// The courses (default every courses/course_*.yaml).
+        /// The courses (default courses/course_1.yaml … course_10.yaml).
         #[arg(long = "course")]
         courses: Vec<PathBuf>,
         /// Seeds of the simulator's sensor noise, the same for every method.
@@ -74,8 +75,20 @@ enum Task {
         /// NAME=DECODER.onnx: another decoder to drive with.
         #[arg(long = "model")]
         models: Vec<String>,
+        /// Drive only these methods (e.g. --only Ours --only NFE); the table still has every method's drives.
+        #[arg(long)]
+        only: Vec<String>,
         /// Wall-clock limit of one drive [s].
         #[arg(long, default_value_t = 1200)]
+        limit_s: u64,
+    },
+    /// The camera frame → /viking/cmd latency of the whole graph on this machine (causal lockstep answers,
+    /// as viking_sim reports them), with the VFM at 224×126 and 448×252: OUT/latency.md and the README's table.
+    Latency {
+        #[arg(long, default_value = "data/latency")]
+        out: PathBuf,
+        /// Wall-clock limit of one drive [s].
+        #[arg(long, default_value_t = 900)]
         limit_s: u64,
     },
     /// Score variants of a training world's prior against its truth (lethal classifier off, twice the
@@ -349,11 +362,12 @@ fn test(nextest_args: Vec<String>) -> Result<()> {
 }
 
 /// The nodes of `launch_specs/sim.launch.yaml`, built in release for the demo.
-const SIM_GRAPH: [&str; 7] = [
+const SIM_GRAPH: [&str; 8] = [
     "farsight",
     "viking_sim",
     "radio_features",
     "affordance_head",
+    "oracle_frontiers",
     "salon_costmap",
     "frontier_selector",
     "mppi_controller",
@@ -437,6 +451,11 @@ fn main() -> Result<()> {
         }
         Task::Test { nextest_args } => test(nextest_args),
         Task::Demo { course, limit_s } => demo(&course, limit_s),
+        Task::Latency { out, limit_s } => {
+            let ort = setup()?;
+            let bin = build_sim_graph()?;
+            latency::latency(&root().join(out), &bin, &ort, limit_s)
+        }
         Task::Dataset { out } => {
             let ort = setup()?;
             let farsight = build_farsight()?;
@@ -448,25 +467,24 @@ fn main() -> Result<()> {
             mut courses,
             seeds,
             models,
+            only,
             limit_s,
         } => {
             let ort = setup()?;
             let bin = build_sim_graph()?;
             if courses.is_empty() {
-                courses = (1..=5)
+                courses = (1..=10)
                     .map(|i| PathBuf::from(format!("courses/course_{i}.yaml")))
                     .collect();
             }
-            let methods = closed_loop::methods(&root().join(data), &models)?;
-            closed_loop::closed_loop(
-                &root().join(out),
-                &bin.join("farsight"),
-                &ort,
-                &courses,
-                &seeds,
-                &methods,
+            let plan = closed_loop::Plan {
+                courses,
+                seeds,
+                methods: closed_loop::methods(&root().join(data), &models)?,
+                only,
                 limit_s,
-            )
+            };
+            closed_loop::closed_loop(&root().join(out), &bin.join("farsight"), &ort, &plan)
         }
         Task::PriorAblation { out } => {
             let ort = setup()?;

@@ -62,15 +62,10 @@ pub struct AffordanceHead<D: Decoder> {
 
 impl<D: Decoder> AffordanceHead<D> {
     pub fn new(params: &HeadParams, decoder: D) -> Self {
-        let m = &params.camera_mount;
         Self {
             decoder,
-            mount: Mount::from_rpy(m.roll, m.pitch, m.yaw),
-            bins: HeadingBins {
-                count: params.heading_bins as usize,
-                min: params.heading_min,
-                max: params.heading_max,
-            },
+            mount: params.camera_mount.mount(),
+            bins: params.bins().expect("validated parameters"),
             base_frame: params.base_frame.clone(),
             table: None,
             table_builds: 0,

@@ -1,5 +1,6 @@
 //! affordance_head's parameters (`params/affordance_head.yaml`).
 
+use farsight_heading::{HeadingBins, Mount};
 use farsight_node::{Invalid, NodeParams, ensure};
 use serde::{Deserialize, Serialize};
 
@@ -9,6 +10,45 @@ pub struct CameraMount {
     pub roll: f64,
     pub pitch: f64,
     pub yaw: f64,
+}
+
+impl CameraMount {
+    pub fn mount(&self) -> Mount {
+        Mount::from_rpy(self.roll, self.pitch, self.yaw)
+    }
+}
+
+/// K heading bins over [min, max) in base_link and the camera mount, checked as affordance_head checks its
+/// own; oracle_frontiers, which stands in for it, publishes on the same bins.
+pub fn validate_heading_bins(
+    count: i64,
+    min: f64,
+    max: f64,
+    mount: &CameraMount,
+) -> Result<HeadingBins, Invalid> {
+    ensure((1..=4096).contains(&count), "heading_bins", "1..=4096")?;
+    ensure(
+        min.is_finite() && min >= -std::f64::consts::PI,
+        "heading_min",
+        "a finite angle >= -π rad",
+    )?;
+    ensure(
+        max > min && max - min <= std::f64::consts::TAU,
+        "heading_max",
+        "an angle above heading_min, at most 2π rad beyond it",
+    )?;
+    for (key, angle) in [
+        ("camera_mount.roll", mount.roll),
+        ("camera_mount.pitch", mount.pitch),
+        ("camera_mount.yaw", mount.yaw),
+    ] {
+        ensure(angle.is_finite(), key, "a finite angle in rad")?;
+    }
+    Ok(HeadingBins {
+        count: count as usize,
+        min,
+        max,
+    })
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +84,18 @@ impl Default for HeadParams {
     }
 }
 
+impl HeadParams {
+    /// The heading bins, or what is wrong with them or the mount.
+    pub fn bins(&self) -> Result<HeadingBins, Invalid> {
+        validate_heading_bins(
+            self.heading_bins,
+            self.heading_min,
+            self.heading_max,
+            &self.camera_mount,
+        )
+    }
+}
+
 impl NodeParams for HeadParams {
     fn validate(&self) -> Result<(), Invalid> {
         ensure(
@@ -52,29 +104,7 @@ impl NodeParams for HeadParams {
             "a path to an ONNX file",
         )?;
         ensure((1..=64).contains(&self.threads), "threads", "1..=64")?;
-        ensure(
-            (1..=4096).contains(&self.heading_bins),
-            "heading_bins",
-            "1..=4096",
-        )?;
-        ensure(
-            self.heading_min.is_finite() && self.heading_min >= -std::f64::consts::PI,
-            "heading_min",
-            "a finite angle >= -π rad",
-        )?;
-        ensure(
-            self.heading_max > self.heading_min
-                && self.heading_max - self.heading_min <= std::f64::consts::TAU,
-            "heading_max",
-            "an angle above heading_min, at most 2π rad beyond it",
-        )?;
-        for (key, angle) in [
-            ("camera_mount.roll", self.camera_mount.roll),
-            ("camera_mount.pitch", self.camera_mount.pitch),
-            ("camera_mount.yaw", self.camera_mount.yaw),
-        ] {
-            ensure(angle.is_finite(), key, "a finite angle in rad")?;
-        }
+        self.bins()?;
         ensure(!self.base_frame.is_empty(), "base_frame", "a frame id")
     }
 }

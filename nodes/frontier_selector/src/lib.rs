@@ -6,7 +6,8 @@
 //!
 //! The core takes messages and ROS time and returns messages; `src/main.rs` is the ROS shell and the bag
 //! replay. Outputs are stamped with the odometry that produced them and rate-limited on odometry stamps, so
-//! the same inputs give the same outputs, live or replayed.
+//! the same inputs give the same outputs, live or replayed. With `lockstep` (viking_sim's) there is one
+//! output per heading-scores message instead, stamped with it.
 
 pub mod geometry;
 pub mod inputs;
@@ -114,6 +115,9 @@ pub struct FrontierSelector {
     goal: Option<Goal>,
     /// Stamp of the last output and the earliest stamp of the next [ns].
     schedule: Option<(i64, i64)>,
+    /// Lockstep: the newest odometry, and the stamp of the newest scores answered.
+    vehicle: Option<inputs::Vehicle>,
+    answered_ns: i64,
 }
 
 fn enu_frame(o: &EnuOrigin) -> EnuFrame {
@@ -139,6 +143,8 @@ impl FrontierSelector {
             scores: None,
             goal: None,
             schedule: None,
+            vehicle: None,
+            answered_ns: i64::MIN,
         }
     }
 
@@ -202,7 +208,7 @@ impl FrontierSelector {
     }
 
     /// One odometry message at ROS time `now_ns`: V_k and the waypoint, unless there is no goal yet or the
-    /// previous output is less than 1/rate_hz older (on odometry stamps).
+    /// previous output is less than 1/rate_hz older (on odometry stamps). In lockstep it is only kept.
     pub fn on_odometry(
         &mut self,
         msg: &Odometry,
@@ -210,12 +216,32 @@ impl FrontierSelector {
     ) -> Result<Option<Outputs>, InputError> {
         let p = &self.params;
         let vehicle = inputs::odometry(msg, &p.odom_frame, &p.base_frame)?;
-        let Some(goal) = self.goal_in_odom() else {
-            return Ok(None);
-        };
-        if !self.due(vehicle.stamp_ns) {
+        if p.lockstep {
+            self.vehicle = Some(vehicle);
             return Ok(None);
         }
+        if self.goal_in_odom().is_none() || !self.due(vehicle.stamp_ns) {
+            return Ok(None);
+        }
+        Ok(self.decide(&vehicle, vehicle.stamp_ns, now_ns))
+    }
+
+    /// Lockstep: the output for the newest heading scores, once, stamped with them (a frame re-sent with
+    /// the same stamp is not answered twice); `None` without a goal, odometry, scores or outside lockstep.
+    pub fn lockstep_output(&mut self) -> Option<Outputs> {
+        let stamp = self.scores.as_ref()?.stamp_ns;
+        let vehicle = self.vehicle.filter(|_| self.params.lockstep)?;
+        if stamp <= self.answered_ns || self.goal_in_odom().is_none() {
+            return None;
+        }
+        self.answered_ns = stamp;
+        self.decide(&vehicle, stamp, stamp)
+    }
+
+    /// V_k and the waypoint for the vehicle at `vehicle`, stamped `stamp_ns`, with scores judged fresh
+    /// against `now_ns`; `None` without a goal.
+    fn decide(&self, vehicle: &inputs::Vehicle, stamp_ns: i64, now_ns: i64) -> Option<Outputs> {
+        let goal = self.goal_in_odom()?;
         let p = &self.params;
         let local = vehicle.pose.to_local([goal[0], goal[1]]);
         let goal_heading = wrap(local[1].atan2(local[0]));
@@ -261,7 +287,7 @@ impl FrontierSelector {
             let [x, y] = vehicle.pose.ahead(heading, p.horizon_m);
             [x, y, vehicle.z]
         };
-        let stamp = time(vehicle.stamp_ns);
+        let stamp = time(stamp_ns);
         let values = HeadingScores {
             header: Header {
                 stamp: stamp.clone(),
@@ -285,7 +311,7 @@ impl FrontierSelector {
                 orientation: geometry::quaternion_from_yaw(wrap(vehicle.pose.yaw + heading)),
             },
         };
-        Ok(Some(Outputs {
+        Some(Outputs {
             values,
             waypoint,
             decision: Decision {
@@ -295,7 +321,7 @@ impl FrontierSelector {
                 goal_distance_m,
                 at_goal,
             },
-        }))
+        })
     }
 
     /// Whether an output is due at odometry stamp `t`. The schedule keeps its phase (50 Hz odometry with

@@ -1,5 +1,6 @@
 //! frontier_selector's ROS shell: heading scores, odometry and goals in, `/frontier/values` (V_k) and
-//! `/frontier/waypoint` out, one pair per odometry message at most `rate_hz`. `frontier_selector replay BAG
+//! `/frontier/waypoint` out, one pair per odometry message at most `rate_hz` (with `lockstep`, one per
+//! heading-scores message). `frontier_selector replay BAG
 //! -o OUT` runs the same core over a bag instead (`src/replay.rs`).
 
 mod replay;
@@ -119,6 +120,19 @@ async fn live(
             .expect("diagnostics")
             .on_input(topic, system_now_ns())
     };
+    let publish = async |out: frontier_selector::Outputs| {
+        *decision.lock().expect("decision") = out.decision.diagnostic(&node);
+        if let Err(e) = values.async_publish(out.values).await {
+            tracing::warn!("{values_topic} not published: {e:?}");
+        }
+        if let Err(e) = waypoint.async_publish(out.waypoint).await {
+            tracing::warn!("{waypoint_topic} not published: {e:?}");
+        }
+        let now = system_now_ns();
+        let mut d = shell.diagnostics.lock().expect("diagnostics");
+        d.on_output(&values_topic, now);
+        d.on_output(&waypoint_topic, now);
+    };
     loop {
         tokio::select! {
             Some(received) = scores.next() => {
@@ -126,6 +140,9 @@ async fn live(
                 let result = received.map_err(|e| format!("undecodable: {e:?}"))
                     .and_then(|(msg, _)| core.on_scores(&msg).map_err(|e| e.to_string()));
                 problems.outcome(&scores_topic, result);
+                if let Some(out) = core.lockstep_output() {
+                    publish(out).await;
+                }
             }
             Some(received) = goal_pose.next() => {
                 arrived(&pose_topic);
@@ -152,19 +169,7 @@ async fn live(
                 let result = received.map_err(|e| format!("undecodable: {e:?}"))
                     .and_then(|(msg, _)| core.on_odometry(&msg, now).map_err(|e| e.to_string()));
                 match problems.outcome(&odom_topic, result) {
-                    Some(Some(out)) => {
-                        *decision.lock().expect("decision") = out.decision.diagnostic(&node);
-                        if let Err(e) = values.async_publish(out.values).await {
-                            tracing::warn!("{values_topic} not published: {e:?}");
-                        }
-                        if let Err(e) = waypoint.async_publish(out.waypoint).await {
-                            tracing::warn!("{waypoint_topic} not published: {e:?}");
-                        }
-                        let now = system_now_ns();
-                        let mut d = shell.diagnostics.lock().expect("diagnostics");
-                        d.on_output(&values_topic, now);
-                        d.on_output(&waypoint_topic, now);
-                    }
+                    Some(Some(out)) => publish(out).await,
                     Some(None) if !core.has_goal() && !told_no_goal => {
                         told_no_goal = true;
                         tracing::info!("no goal yet on {pose_topic} or {fix_topic}: nothing is published until one arrives");

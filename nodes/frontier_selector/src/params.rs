@@ -45,6 +45,10 @@ pub struct SelectorParams {
     pub use_frontiers: bool,
     /// Most outputs per second, counted on odometry stamps [Hz].
     pub rate_hz: f64,
+    /// viking_sim's lockstep: one output per heading-scores message (per camera frame), stamped with it and
+    /// decided from it and the newest odometry, instead of on odometry at `rate_hz` — so the waypoint the
+    /// world waits for comes from that frame.
+    pub lockstep: bool,
     /// Bins of V_k = D_k over the full circle when no scores are used (stale, missing, NFE).
     pub fallback_bins: i64,
     pub map_to_odom: MapToOdom,
@@ -64,6 +68,7 @@ impl Default for SelectorParams {
             scores_timeout_s: 1.0,
             use_frontiers: true,
             rate_hz: 10.0,
+            lockstep: false,
             fallback_bins: 72,
             map_to_odom: MapToOdom::default(),
             enu_origin: EnuOrigin::default(),

@@ -454,3 +454,42 @@ fn outputs_follow_odometry_stamps_at_most_at_rate_hz() {
             .is_some()
     );
 }
+
+/// Lockstep: odometry only moves the vehicle; each new heading-scores message is answered once, from the
+/// newest pose, stamped with the scores (the camera frame's stamp), and a frame sent again is not answered
+/// twice.
+#[test]
+fn in_lockstep_each_scores_message_is_answered_once_with_its_stamp() {
+    let mut core = FrontierSelector::new(&SelectorParams {
+        lockstep: true,
+        ..SelectorParams::default()
+    });
+    core.on_goal_pose(&goal("odom", 100.0, 0.0)).unwrap();
+    assert_eq!(core.lockstep_output(), None, "no scores, no odometry yet");
+    assert_eq!(
+        core.on_odometry(&odom(T0, 0.0, 0.0, 0.0), T0).unwrap(),
+        None,
+        "odometry alone answers nothing in lockstep"
+    );
+    let frame = T0 + S / 10;
+    core.on_scores(&scores(frame, vec![0.5; 9])).unwrap();
+    // Odometry newer than the frame moves the vehicle but still answers nothing.
+    assert_eq!(
+        core.on_odometry(&odom(frame + S / 50, 2.0, 1.0, 0.0), frame + S / 50)
+            .unwrap(),
+        None
+    );
+    let out = core.lockstep_output().expect("the frame is answered");
+    assert_eq!(out.values.header.stamp, time(frame));
+    assert_eq!(out.waypoint.header.stamp, time(frame));
+    // The goal 98 m ahead and 1 m to the right of (2, 1): flat scores put the waypoint on the goal heading.
+    let alpha = (-1.0f64).atan2(98.0);
+    assert!(close(out.decision.goal_heading, alpha, 1e-9));
+    assert_eq!(core.lockstep_output(), None, "answered once");
+    core.on_scores(&scores(frame, vec![0.5; 9])).unwrap();
+    assert_eq!(core.lockstep_output(), None, "the same frame again");
+    core.on_scores(&scores(frame + S / 10, vec![0.5; 9]))
+        .unwrap();
+    let next = core.lockstep_output().expect("the next frame is answered");
+    assert_eq!(next.values.header.stamp, time(frame + S / 10));
+}

@@ -137,6 +137,10 @@ pub struct Controller {
     /// Since when (ROS time) no trajectory tried has been safe.
     blocked_since_ns: Option<i64>,
     backing: Option<Backing>,
+    /// Lockstep: the newest stamp answered, and the stamp waiting for an answer with when (wall clock) it
+    /// first arrived.
+    answered_ns: i64,
+    pending: Option<(i64, i64)>,
 }
 
 fn ns_to_s(ns: i64) -> f64 {
@@ -165,6 +169,8 @@ impl Controller {
             status: Status::Stopped(StopReason::Missing(Input::Odometry)),
             blocked_since_ns: None,
             backing: None,
+            answered_ns: i64::MIN,
+            pending: None,
         }
     }
 
@@ -185,27 +191,65 @@ impl Controller {
 
     pub fn on_costmap(&mut self, msg: &CostMap, received_ns: i64) -> Result<(), InputError> {
         let value = inputs::costmap(msg, &self.params.odom_frame)?;
+        let stamp_ns = stamp_ns(&msg.header.stamp);
         self.costmap = Some(Kept {
             value,
-            stamp_ns: stamp_ns(&msg.header.stamp),
+            stamp_ns,
             received_ns,
         });
+        self.await_answer(stamp_ns, received_ns);
         Ok(())
     }
 
     pub fn on_waypoint(&mut self, msg: &PoseStamped, received_ns: i64) -> Result<(), InputError> {
         let value = inputs::waypoint(msg, &self.params.odom_frame)?;
+        let stamp_ns = stamp_ns(&msg.header.stamp);
         self.waypoint = Some(Kept {
             value,
-            stamp_ns: stamp_ns(&msg.header.stamp),
+            stamp_ns,
             received_ns,
         });
+        self.await_answer(stamp_ns, received_ns);
         Ok(())
+    }
+
+    /// Lockstep: a cost map or waypoint newer than every answer so far opens (or moves on) the question.
+    fn await_answer(&mut self, stamp_ns: i64, received_ns: i64) {
+        if stamp_ns > self.answered_ns {
+            let since = self.pending.map_or(received_ns, |(_, since)| since);
+            let stamp = self.pending.map_or(stamp_ns, |(s, _)| s.max(stamp_ns));
+            self.pending = Some((stamp, since));
+        }
+    }
+
+    /// Lockstep: the command for the pending stamp, once odometry, cost map and waypoint are all at least
+    /// that new or `lockstep_wait_s` has passed since it arrived (then what is there decides, and a missing
+    /// or stale input gives a stop); the command is stamped with it. `None` while nothing is due.
+    pub fn answer(&mut self, wall_ns: i64) -> Option<Output> {
+        let (stamp, since) = self.pending?;
+        let caught_up = |k: Option<i64>| k.is_some_and(|s| s >= stamp);
+        let all_in = caught_up(self.odom.as_ref().map(|k| k.stamp_ns))
+            && caught_up(self.costmap.as_ref().map(|k| k.stamp_ns))
+            && caught_up(self.waypoint.as_ref().map(|k| k.stamp_ns));
+        let waited_s = ns_to_s(wall_ns - since);
+        if !all_in && waited_s < self.params.lockstep_wait_s {
+            return None;
+        }
+        self.pending = None;
+        self.answered_ns = stamp;
+        // Inputs that caught up with the frame are not silent, however long the graph took over it (the
+        // world waits meanwhile, so nothing newer is sent).
+        Some(self.step(stamp, (!all_in).then_some(wall_ns)))
     }
 
     /// One control step at ROS time `now_ns` and wall time `wall_ns`: the command to send (stamped `now_ns`)
     /// and the chosen trajectory.
     pub fn tick(&mut self, now_ns: i64, wall_ns: i64) -> Output {
+        self.step(now_ns, Some(wall_ns))
+    }
+
+    /// A control step; without `wall_ns` the inputs' wall-clock silence is not judged.
+    fn step(&mut self, now_ns: i64, wall_ns: Option<i64>) -> Output {
         match self.drive(now_ns, wall_ns) {
             Ok(out) => out,
             Err(reason) => {
@@ -215,7 +259,7 @@ impl Controller {
         }
     }
 
-    fn drive(&mut self, now_ns: i64, wall_ns: i64) -> Result<Output, StopReason> {
+    fn drive(&mut self, now_ns: i64, wall_ns: Option<i64>) -> Result<Output, StopReason> {
         let p = &self.params;
         let odom = *fresh(
             &self.odom,
@@ -493,14 +537,15 @@ fn clear_behind(grid: &Grid, odom: &Odom, length: f64, half_width: f64, p: &Mppi
 }
 
 /// The kept input when it is there, its stamp within `limit_s` of `now_ns` (either way: a stamp from the
-/// future is as suspect as an old one) and it was received within `receive_timeout_s` of `wall_ns`.
+/// future is as suspect as an old one) and it was received within `receive_timeout_s` of `wall_ns` (when
+/// given).
 fn fresh<'a, T>(
     kept: &'a Option<Kept<T>>,
     input: Input,
     limit_s: f64,
     p: &MppiParams,
     now_ns: i64,
-    wall_ns: i64,
+    wall_ns: Option<i64>,
 ) -> Result<&'a T, StopReason> {
     let k = kept.as_ref().ok_or(StopReason::Missing(input))?;
     let age_s = ns_to_s(now_ns - k.stamp_ns);
@@ -511,7 +556,7 @@ fn fresh<'a, T>(
             limit_s,
         });
     }
-    let since_s = ns_to_s(wall_ns - k.received_ns);
+    let since_s = wall_ns.map_or(0.0, |wall| ns_to_s(wall - k.received_ns));
     if since_s > p.receive_timeout_s {
         return Err(StopReason::Silent {
             input,

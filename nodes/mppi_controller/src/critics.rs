@@ -51,8 +51,9 @@ pub trait Critic: Send + Sync {
     fn score(&self, r: &Rollouts<'_>, scene: &Scene<'_>, costs: &mut [f32]);
 }
 
-/// Traversal cost: `weight` × cell cost × metres driven, averaged over the body points; `lethal_cost` for
-/// every step with a body point on a lethal cell. Unknown and off-map cells are priced by parameters (a price
+/// Traversal cost: `weight` × cell cost × metres driven, averaged over the footprint's points — each body
+/// point on the centre line and, with a half width, beside it on either side; `lethal_cost` for every step
+/// with a footprint point on a lethal cell. Unknown and off-map cells are priced by parameters (a price
 /// at or above the lethal threshold makes them lethal).
 #[derive(Debug, Clone)]
 pub struct CostmapCritic {
@@ -61,7 +62,8 @@ pub struct CostmapCritic {
     off_map_cost: f32,
     lethal_threshold: f32,
     lethal_cost: f32,
-    body_points: Vec<f32>,
+    /// Footprint points as (forward, left) offsets from base_link [m].
+    footprint: Vec<(f32, f32)>,
 }
 
 impl CostmapCritic {
@@ -72,14 +74,31 @@ impl CostmapCritic {
             off_map_cost: p.off_map_cost as f32,
             lethal_threshold: p.lethal_threshold as f32,
             lethal_cost: p.lethal_cost as f32,
-            body_points: p.body_points_m.iter().map(|&o| o as f32).collect(),
+            footprint: footprint(&p.body_points_m, p.half_width_m),
         }
     }
 }
 
+/// Each body point on the centre line and, for a half width above zero, that far to its left and right.
+fn footprint(body_points_m: &[f64], half_width_m: f64) -> Vec<(f32, f32)> {
+    let sides: &[f64] = if half_width_m > 0.0 {
+        &[-1.0, 0.0, 1.0]
+    } else {
+        &[0.0]
+    };
+    body_points_m
+        .iter()
+        .flat_map(|&o| {
+            sides
+                .iter()
+                .map(move |&s| (o as f32, (s * half_width_m) as f32))
+        })
+        .collect()
+}
+
 impl Critic for CostmapCritic {
     fn score(&self, r: &Rollouts<'_>, scene: &Scene<'_>, costs: &mut [f32]) {
-        let per_point = self.weight * scene.dt / self.body_points.len() as f32;
+        let per_point = self.weight * scene.dt / self.footprint.len() as f32;
         let grid = scene.grid;
         for t in 0..r.steps {
             let range = r.step(t);
@@ -90,17 +109,19 @@ impl Critic for CostmapCritic {
                 &r.speed[range],
             );
             for i in 0..r.n {
-                // Into cell units once per state; the body points are steps along the heading from there.
+                // Into cell units once per state; the footprint points are steps along the heading and
+                // to its left (the heading turned by +90°) from there.
                 let (col, row) = grid.cell_coordinates(x[i], y[i]);
                 let (dcol, drow) = grid.cell_direction(c[i], s[i]);
                 let mut price = 0.0;
                 let mut lethal = false;
-                for &o in &self.body_points {
-                    let cost = match grid.at_cell(col + o * dcol, row + o * drow) {
-                        None => self.off_map_cost,
-                        Some(cost) if cost.is_nan() => self.unknown_cost,
-                        Some(cost) => cost,
-                    };
+                for &(o, l) in &self.footprint {
+                    let cost =
+                        match grid.at_cell(col + o * dcol - l * drow, row + o * drow + l * dcol) {
+                            None => self.off_map_cost,
+                            Some(cost) if cost.is_nan() => self.unknown_cost,
+                            Some(cost) => cost,
+                        };
                     lethal |= cost >= self.lethal_threshold;
                     price += cost;
                 }

@@ -1,6 +1,6 @@
 //! mppi_controller's ROS shell: `/odom`, `/salon/costmap` and `/frontier/waypoint` in; `/viking/cmd` at
-//! `control_hz` (wall-clock timer, stamped with ROS time) and `/mppi/path` out; the controller's state on
-//! `/diagnostics` once a second.
+//! `control_hz` (wall-clock timer, stamped with ROS time) — or, with `lockstep`, once per camera frame,
+//! stamped with it — and `/mppi/path` out; the controller's state on `/diagnostics` once a second.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -16,6 +16,7 @@ use farsight_node::{Shell, qos, system_now_ns};
 use futures::StreamExt;
 use mppi_controller::{Controller, Input, InputError, MppiParams, Status, StopReason};
 use ros2_client::Subscription;
+use tokio::sync::Notify;
 
 const ODOM: &str = "/odom";
 const COSTMAP: &str = "/salon/costmap";
@@ -31,6 +32,7 @@ fn spawn_reader<T: farsight_msgs::RosMessage>(
     controller: Arc<Mutex<Controller>>,
     diagnostics: Arc<Mutex<farsight_node::Diagnostics>>,
     accept: fn(&mut Controller, &T, i64) -> Result<(), InputError>,
+    arrived: Arc<Notify>,
 ) {
     tokio::spawn(async move {
         let stream = subscription.async_stream();
@@ -44,8 +46,9 @@ fn spawn_reader<T: farsight_msgs::RosMessage>(
                         .lock()
                         .expect("diagnostics")
                         .on_input(&topic, now);
-                    accept(&mut controller.lock().expect("controller"), &msg, now)
-                        .map_err(|e| e.to_string())
+                    let accepted = accept(&mut controller.lock().expect("controller"), &msg, now);
+                    arrived.notify_one();
+                    accepted.map_err(|e| e.to_string())
                 }
                 Err(e) => Err(format!("undecodable message: {e:?}")),
             };
@@ -90,12 +93,14 @@ fn main() -> std::process::ExitCode {
             }
             let d = &shell.diagnostics;
             let c = &controller;
+            let arrived = Arc::new(Notify::new());
             spawn_reader(
                 odom,
                 odom_topic.clone(),
                 c.clone(),
                 d.clone(),
                 Controller::on_odometry,
+                arrived.clone(),
             );
             spawn_reader(
                 costmap,
@@ -103,6 +108,7 @@ fn main() -> std::process::ExitCode {
                 c.clone(),
                 d.clone(),
                 Controller::on_costmap,
+                arrived.clone(),
             );
             spawn_reader(
                 waypoint,
@@ -110,6 +116,7 @@ fn main() -> std::process::ExitCode {
                 c.clone(),
                 d.clone(),
                 Controller::on_waypoint,
+                arrived.clone(),
             );
 
             let node = shell.node.fully_qualified_name();
@@ -119,20 +126,28 @@ fn main() -> std::process::ExitCode {
                 Input::Waypoint => waypoint_topic.clone(),
             };
             tracing::info!(
-                "MPPI {} samples × {} steps on {} thread(s); commanding {cmd_topic} at {} Hz",
+                "MPPI {} samples × {} steps on {} thread(s); commanding {cmd_topic} {}",
                 params.samples,
                 params.steps,
                 params.threads,
-                params.control_hz
+                if params.lockstep {
+                    "once per camera frame (lockstep)".to_owned()
+                } else {
+                    format!("at {} Hz", params.control_hz)
+                }
             );
             let mut timer = tokio::time::interval(Duration::from_secs_f64(1.0 / params.control_hz));
             // A late tick is not worth two commands in a row.
             timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
             let mut last_state = None;
             let mut next_status_ns = 0;
+            // In lockstep the wall-clock wait for late inputs needs a look now and then without arrivals.
+            const LOCKSTEP_POLL: Duration = Duration::from_millis(20);
             loop {
                 tokio::select! {
-                    _ = timer.tick() => {}
+                    _ = timer.tick(), if !params.lockstep => {}
+                    _ = arrived.notified(), if params.lockstep => {}
+                    _ = tokio::time::sleep(LOCKSTEP_POLL), if params.lockstep => {}
                     _ = &mut shutdown => {
                         // The vehicle is not left to the bridge's watchdog: the last command is a stop.
                         let stop = controller.lock().expect("controller").final_stop(shell.now_ns());
@@ -147,7 +162,11 @@ fn main() -> std::process::ExitCode {
                 let (now, wall) = (shell.now_ns(), system_now_ns());
                 let (out, status) = tokio::task::block_in_place(|| {
                     let mut c = controller.lock().expect("controller");
-                    let out = c.tick(now, wall);
+                    let out = if params.lockstep {
+                        c.answer(wall)
+                    } else {
+                        Some(c.tick(now, wall))
+                    };
                     let state = state_of(c.status());
                     // Logged when the state changes, published once a second.
                     if last_state != Some(state) {
@@ -168,6 +187,7 @@ fn main() -> std::process::ExitCode {
                         tracing::debug!("controller diagnostics not published: {e:?}");
                     }
                 }
+                let Some(out) = out else { continue };
                 if let Err(e) = cmd.async_publish(out.command).await {
                     tracing::warn!("{cmd_topic} not published: {e:?}");
                 }

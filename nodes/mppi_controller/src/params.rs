@@ -58,6 +58,9 @@ pub struct CostmapCriticParams {
     pub lethal_cost: f64,
     /// Forward offsets from base_link along the body where the cost is looked up [m].
     pub body_points_m: Vec<f64>,
+    /// The cost is also looked up this far to either side of each body point: half the vehicle's width, so
+    /// that a trunk beside the centre line is lethal as the protocol's footprint says [m]; 0 = centre line.
+    pub half_width_m: f64,
 }
 
 impl Default for CostmapCriticParams {
@@ -69,6 +72,7 @@ impl Default for CostmapCriticParams {
             lethal_threshold: 1.0,
             lethal_cost: 1.0e6,
             body_points_m: vec![0.0, 1.5, 3.0],
+            half_width_m: 0.75,
         }
     }
 }
@@ -213,6 +217,15 @@ pub struct MppiParams {
     /// Stop when any input was last received longer ago than this on the wall clock (a dead /clock freezes
     /// ROS time, so stamps alone cannot tell) [s].
     pub receive_timeout_s: f64,
+    /// viking_sim's lockstep: instead of on the `control_hz` timer, one command per camera frame — when a
+    /// waypoint or cost map with a new stamp arrives and all three inputs have caught up with that stamp
+    /// (or `lockstep_wait_s` has passed on the wall clock), stamped with it — so that the command the world
+    /// waits for is computed from that frame's inputs, whatever the machine's speed.
+    pub lockstep: bool,
+    /// In lockstep, how long (wall clock) a new stamp waits for the other inputs before the command is
+    /// computed from what there is (a dead input then gives a stop, as on the timer). Generous: a node's
+    /// first inference (ONNX session warm-up) may take this long, and only a broken graph waits [s].
+    pub lockstep_wait_s: f64,
     pub vehicle: VehicleModel,
     pub costmap_critic: CostmapCriticParams,
     pub goal_critic: GoalCriticParams,
@@ -244,6 +257,8 @@ impl Default for MppiParams {
             waypoint_timeout_s: 1.0,
             costmap_evidence_timeout_s: 1.0,
             receive_timeout_s: 2.0,
+            lockstep: false,
+            lockstep_wait_s: 2.0,
             vehicle: VehicleModel::default(),
             costmap_critic: CostmapCriticParams::default(),
             goal_critic: GoalCriticParams::default(),
@@ -312,6 +327,7 @@ impl NodeParams for MppiParams {
             "costmap_evidence_timeout_s",
         )?;
         positive(self.receive_timeout_s, "receive_timeout_s")?;
+        positive(self.lockstep_wait_s, "lockstep_wait_s")?;
 
         let v = &self.vehicle;
         positive(v.wheelbase_m, "vehicle.wheelbase_m")?;
@@ -363,6 +379,11 @@ impl NodeParams for MppiParams {
                     .all(|o| o.is_finite() && o.abs() <= 20.0),
             "costmap_critic.body_points_m",
             "1 to 16 finite offsets within ±20 m",
+        )?;
+        ensure(
+            c.half_width_m.is_finite() && (0.0..=5.0).contains(&c.half_width_m),
+            "costmap_critic.half_width_m",
+            "0..=5 m",
         )?;
         non_negative(self.goal_critic.weight, "goal_critic.weight")?;
         non_negative(self.goal_angle_critic.weight, "goal_angle_critic.weight")?;
@@ -450,9 +471,11 @@ mod tests {
                 "costmap_critic.body_points_m",
                 ParameterValue::DoubleArray(vec![]),
             ),
+            ("costmap_critic.half_width_m", ParameterValue::Double(-0.5)),
             ("speed_critic.target_speed_m_s", ParameterValue::Double(7.0)),
             ("recovery.after_s", ParameterValue::Double(-1.0)),
             ("recovery.speed_m_s", ParameterValue::Double(0.0)),
+            ("lockstep_wait_s", ParameterValue::Double(0.0)),
         ] {
             match refused(key, value) {
                 ParamError::Range {

@@ -716,3 +716,67 @@ fn the_same_seed_gives_the_same_commands_on_one_thread_or_two() {
     // And it does drive.
     assert!(one.iter().any(|&(v, _)| f32::from_bits(v) > 0.0));
 }
+
+/// Lockstep: one command per frame stamp, computed only once odometry, cost map and waypoint of that stamp
+/// are all in (whatever order they arrive in), stamped with it; a re-sent stamp gets no second answer; an
+/// input that never comes stops the vehicle after the wall-clock wait instead of leaving the world waiting.
+#[test]
+fn in_lockstep_each_frame_is_answered_once_from_that_frames_inputs() {
+    let params = MppiParams {
+        lockstep: true,
+        ..test_params()
+    };
+    let mut c = Controller::new(&params);
+    let sim = Sim::default();
+    let free = |_: f64, _: f64| false;
+    let frame = 100 * S;
+    assert!(c.answer(frame).is_none(), "nothing asked yet");
+    c.on_odometry(&sim.odometry(frame - S / 10), frame).unwrap();
+    c.on_costmap(&costmap(frame, free), frame).unwrap();
+    assert!(
+        c.answer(frame).is_none(),
+        "odometry and waypoint are behind"
+    );
+    c.on_waypoint(&waypoint(20.0, 0.0, 0.0, frame), frame)
+        .unwrap();
+    assert!(c.answer(frame).is_none(), "odometry is behind");
+    c.on_odometry(&sim.odometry(frame), frame).unwrap();
+    let out = c.answer(frame).expect("all three at the frame's stamp");
+    assert_eq!(out.command.header.stamp.sec, 100);
+    assert_eq!(out.command.header.stamp.nanosec, 0);
+    assert!(out.command.drive.speed > 0.0, "{:?}", c.status());
+    // The same frame again (viking_sim re-sends an unanswered frame): no second command.
+    c.on_waypoint(&waypoint(20.0, 0.0, 0.0, frame), frame)
+        .unwrap();
+    assert!(c.answer(frame + S).is_none());
+
+    // The next frame's waypoint never comes: within the wait nothing, after it a command from what there is.
+    let next = frame + S / 10;
+    c.on_odometry(&sim.odometry(next), frame).unwrap();
+    c.on_costmap(&costmap(next, free), frame).unwrap();
+    let wait_ns = (params.lockstep_wait_s * 1e9) as i64;
+    assert!(c.answer(frame + wait_ns - 1).is_none());
+    let late = c.answer(frame + wait_ns).expect("the wait is over");
+    assert_eq!(late.command.header.stamp.nanosec, 100_000_000);
+    // With the costmap dead too, the answer after the wait is a stop naming the stale input.
+    let third = next + S;
+    let arrived = frame + wait_ns;
+    c.on_waypoint(&waypoint(20.0, 0.0, 0.0, third), arrived)
+        .unwrap();
+    c.on_odometry(&sim.odometry(third), arrived).unwrap();
+    let stop = c
+        .answer(arrived + wait_ns)
+        .expect("answered after the wait");
+    assert_eq!(stop.command.drive.speed, 0.0);
+    assert!(
+        matches!(
+            c.status(),
+            Status::Stopped(StopReason::Stale {
+                input: Input::CostMap,
+                ..
+            })
+        ),
+        "{:?}",
+        c.status()
+    );
+}

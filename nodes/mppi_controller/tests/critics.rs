@@ -107,6 +107,7 @@ fn costmap_critic_prices_cells_per_metre_and_lethal_steps() {
         lethal_threshold: 1.0,
         lethal_cost: 1000.0,
         body_points_m: vec![0.0],
+        half_width_m: 0.0,
     };
     let critic = CostmapCritic::new(&params);
     // weight · dt · Σ cost · speed: 2 · 0.1 · (0.2·2 + 0.5·2) and 2 · 0.1 · (1.0·1 + 0.8·1) + 1000.
@@ -125,6 +126,55 @@ fn costmap_critic_prices_cells_per_metre_and_lethal_steps() {
             0.2 * (0.75 * 1.0 + 0.5 * 1.0) + 1000.0,
         ],
     );
+}
+
+/// The footprint: a lethal cell beside the centre line counts once the half width reaches it, on whichever
+/// side of the heading it is, and the price is the mean over the centre line and both sides.
+#[test]
+fn costmap_critic_footprint_reads_either_side_of_the_centre_line() {
+    // Three rows of 1 m cells, 0.2 but for a lethal cell above the middle one (x 1..2, y 2..3) and 0.6
+    // below it (y 0..1).
+    let mut cost = vec![0.2f32; 9];
+    cost[2 * 3 + 1] = 1.0;
+    cost[1] = 0.6;
+    let grid = Grid {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        origin_yaw: 0.0,
+        resolution: 1.0,
+        width: 3,
+        height: 3,
+        cost,
+        evidence_ns: 0,
+    };
+    // Both samples in the middle cell at 1 m/s for both steps: sample 0 facing +x (the lethal cell on its
+    // left), sample 1 facing −x (on its right).
+    let mut batch = facing_x();
+    batch.x = [1.5; 4];
+    batch.y = [1.5; 4];
+    batch.cos = [1.0, -1.0, 1.0, -1.0];
+    batch.speed = [1.0; 4];
+    let score = |half_width_m: f64| {
+        let critic = CostmapCritic::new(&CostmapCriticParams {
+            weight: 2.0,
+            unknown_cost: 0.5,
+            off_map_cost: 0.8,
+            lethal_threshold: 1.0,
+            lethal_cost: 1000.0,
+            body_points_m: vec![0.0],
+            half_width_m,
+        });
+        let mut costs = [0.0, 0.0];
+        critic.score(&batch.rollouts(), &scene(&grid), &mut costs);
+        costs
+    };
+    // weight · dt · mean cost · speed per step, two steps.
+    close(score(0.0), [0.08, 0.08]);
+    // 0.4 m to either side is still the middle cell.
+    close(score(0.4), [0.08, 0.08]);
+    // 1 m to either side: the mean of 0.2, 1.0 and 0.6, and lethal on both steps, either way round.
+    let beside = 2.0 * 0.2 * (0.2 + 1.0 + 0.6) / 3.0 + 2000.0;
+    close(score(1.0), [beside, beside]);
 }
 
 #[test]

@@ -21,6 +21,7 @@ pub mod grid;
 pub mod inputs;
 pub mod kmeans;
 pub mod params;
+pub mod reorder;
 pub mod welch;
 
 use std::collections::VecDeque;
@@ -111,7 +112,7 @@ pub struct SalonCostmap {
     gp_stale: bool,
     /// Round-robin cursor over the cells for re-prediction under a new GP.
     cursor: usize,
-    latest_odom_ns: i64,
+    latest_odom_ns: Option<i64>,
     /// Stamp of the newest LiDAR scan projected into the map.
     latest_scan_ns: Option<i64>,
     last_update_ns: Option<i64>,
@@ -138,7 +139,7 @@ impl SalonCostmap {
             gp_version: 0,
             gp_stale: false,
             cursor: 0,
-            latest_odom_ns: 0,
+            latest_odom_ns: None,
             latest_scan_ns: None,
             last_update_ns: None,
             params,
@@ -172,8 +173,9 @@ impl SalonCostmap {
         self.centres = Some(centres);
     }
 
-    /// Stamp of the newest odometry [ns], the stamp of what the node publishes.
-    pub fn latest_odom_ns(&self) -> i64 {
+    /// Stamp of the newest odometry [ns], the stamp of what the node publishes; `None` before any (a stamp
+    /// of 0 is a simulator's first).
+    pub fn latest_odom_ns(&self) -> Option<i64> {
         self.latest_odom_ns
     }
 
@@ -205,7 +207,7 @@ impl SalonCostmap {
         while self.poses.front().is_some_and(|(t, _, _)| stamp - t > keep) {
             self.poses.pop_front();
         }
-        self.latest_odom_ns = stamp;
+        self.latest_odom_ns = Some(stamp);
         self.grid.centre_on(pose.translation.x, pose.translation.y);
         Ok(())
     }
@@ -514,7 +516,7 @@ impl SalonCostmap {
             })
             .collect();
         let [ox, oy] = g.origin_m();
-        let stamp = time(self.latest_odom_ns);
+        let stamp = time(self.latest_odom_ns.unwrap_or(0));
         CostMap {
             header: Header {
                 stamp,

@@ -1,6 +1,6 @@
 //! salon_costmap's ROS shell: `/radio/features`, `/lidar/points`, `/imu/data` and `/odom` in;
 //! `/salon/costmap` (CostMap, odom) and `/salon/occupancy` (OccupancyGrid mirror) out at `publish_hz` on a
-//! wall-clock timer, stamped with the newest odometry. One task owns the core; inputs reach it through one
+//! wall-clock timer (with `lockstep`, once per FeatureMap), stamped with the newest odometry. One task owns the core; inputs reach it through one
 //! channel, so messages are handled in arrival order and the core needs no lock.
 
 use std::time::Duration;
@@ -13,6 +13,7 @@ use farsight_msgs::{
 };
 use farsight_node::{Problems, Shell, qos, system_now_ns};
 use futures::StreamExt;
+use salon_costmap::reorder::StampOrder;
 use salon_costmap::{SalonCostmap, SalonParams, occupancy};
 use tokio::sync::mpsc;
 
@@ -31,6 +32,37 @@ enum Input {
     Odom(Box<Odometry>),
 }
 
+impl Input {
+    /// Stamp and rank within a stamp, for lockstep's order: odometry, IMU, LiDAR (features come last).
+    fn order(&self) -> (i64, u8) {
+        let (stamp, rank) = match self {
+            Input::Odom(m) => (&m.header.stamp, 0),
+            Input::Imu(m) => (&m.header.stamp, 1),
+            Input::Points(m) => (&m.header.stamp, 2),
+            Input::Features(m) => (&m.header.stamp, 3),
+        };
+        (salon_costmap::inputs::stamp_ns(stamp), rank)
+    }
+}
+
+/// One odometry, IMU or LiDAR message into the core (a FeatureMap goes its own way).
+fn take(core: &mut SalonCostmap, problems: &mut Problems, input: Input) {
+    match input {
+        Input::Points(m) => {
+            problems.outcome(POINTS, core.on_points(&m).map(drop));
+        }
+        Input::Imu(m) => {
+            problems.outcome(IMU, core.on_imu(&m).map(drop));
+        }
+        Input::Odom(m) => {
+            problems.outcome(ODOM, core.on_odometry(&m));
+        }
+        Input::Features(m) => {
+            problems.outcome(FEATURES, core.on_features(&m));
+        }
+    }
+}
+
 /// Forwards one subscription into the core's channel, recording its arrivals for /diagnostics.
 fn forward<T: farsight_msgs::RosMessage>(
     shell: &mut Shell<SalonParams>,
@@ -39,7 +71,12 @@ fn forward<T: farsight_msgs::RosMessage>(
     wrap: fn(Box<T>) -> Input,
     tx: mpsc::Sender<Input>,
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-    let subscription = shell.subscription::<T>(topic, qos::sensor_data())?;
+    let qos = if matches!(topic, IMU | ODOM) {
+        qos::sensor_stream()
+    } else {
+        qos::sensor_data()
+    };
+    let subscription = shell.subscription::<T>(topic, qos)?;
     let resolved = shell.resolve(topic);
     let diagnostics = shell.diagnostics.clone();
     diagnostics
@@ -112,53 +149,73 @@ fn main() -> std::process::ExitCode {
             let [costmap_topic, grid_topic] = [COSTMAP, OCCUPANCY].map(|t| shell.resolve(t));
             let node = shell.node.fully_qualified_name();
             tracing::info!(
-                "publishing {costmap_topic} and {grid_topic} at {} Hz",
-                params.publish_hz
+                "publishing {costmap_topic} and {grid_topic} {}",
+                if params.lockstep {
+                    "once per FeatureMap (lockstep)".to_owned()
+                } else {
+                    format!("at {} Hz", params.publish_hz)
+                }
             );
 
-            let mut publish =
-                tokio::time::interval(Duration::from_secs_f64(1.0 / params.publish_hz));
+            let mut timer = tokio::time::interval(Duration::from_secs_f64(1.0 / params.publish_hz));
             let mut report = tokio::time::interval(Duration::from_secs(1));
             let mut problems = Problems::default();
+            // Lockstep: the newest FeatureMap stamp published for (a re-sent frame is published once).
+            let mut published_frame_ns = i64::MIN;
+            let publish = async |core: &mut SalonCostmap| {
+                if core.latest_odom_ns().is_none() {
+                    return; // no pose yet: the map has no place in odom
+                }
+                let now = shell.now_ns();
+                let map = tokio::task::block_in_place(|| {
+                    core.update(now);
+                    core.costmap()
+                });
+                let mirror = occupancy(&map);
+                if let Err(e) = costmap.async_publish(map).await {
+                    tracing::warn!("{costmap_topic} not published: {e:?}");
+                }
+                if let Err(e) = grid.async_publish(mirror).await {
+                    tracing::warn!("{grid_topic} not published: {e:?}");
+                }
+                let wall = system_now_ns();
+                let mut d = shell.diagnostics.lock().expect("diagnostics");
+                d.on_output(&costmap_topic, wall);
+                d.on_output(&grid_topic, wall);
+            };
+            // Lockstep: the step's odometry, IMU and LiDAR wait for the frame's FeatureMap (src/reorder.rs);
+            // ten seconds of them at most.
+            let mut held = StampOrder::new(2000);
             loop {
                 tokio::select! {
                     Some(input) = rx.recv() => {
-                        match input {
-                            Input::Features(m) => {
-                                problems.outcome(FEATURES, core.on_features(&m));
+                        let Input::Features(m) = input else {
+                            if !params.lockstep {
+                                take(&mut core, &mut problems, input);
+                                continue;
                             }
-                            Input::Points(m) => {
-                                problems.outcome(POINTS, core.on_points(&m).map(drop));
+                            let (stamp, rank) = input.order();
+                            for early in held.push(stamp, rank, input) {
+                                take(&mut core, &mut problems, early);
                             }
-                            Input::Imu(m) => {
-                                problems.outcome(IMU, core.on_imu(&m).map(drop));
+                            continue;
+                        };
+                        let stamp = salon_costmap::inputs::stamp_ns(&m.header.stamp);
+                        if !params.lockstep {
+                            problems.outcome(FEATURES, core.on_features(&m));
+                        } else if stamp > published_frame_ns {
+                            for input in held.through(stamp) {
+                                take(&mut core, &mut problems, input);
                             }
-                            Input::Odom(m) => {
-                                problems.outcome(ODOM, core.on_odometry(&m));
+                            // Once per frame: viking_sim re-sends a frame it waits long for, and the same
+                            // features twice would weigh twice in the k-means sample.
+                            if problems.outcome(FEATURES, core.on_features(&m)).is_some() {
+                                published_frame_ns = stamp;
+                                publish(&mut core).await;
                             }
                         }
                     }
-                    _ = publish.tick() => {
-                        if core.latest_odom_ns() == 0 {
-                            continue; // no pose yet: the map has no place in odom
-                        }
-                        let now = shell.now_ns();
-                        let map = tokio::task::block_in_place(|| {
-                            core.update(now);
-                            core.costmap()
-                        });
-                        let mirror = occupancy(&map);
-                        if let Err(e) = costmap.async_publish(map).await {
-                            tracing::warn!("{costmap_topic} not published: {e:?}");
-                        }
-                        if let Err(e) = grid.async_publish(mirror).await {
-                            tracing::warn!("{grid_topic} not published: {e:?}");
-                        }
-                        let wall = system_now_ns();
-                        let mut d = shell.diagnostics.lock().expect("diagnostics");
-                        d.on_output(&costmap_topic, wall);
-                        d.on_output(&grid_topic, wall);
-                    }
+                    _ = timer.tick(), if !params.lockstep => publish(&mut core).await,
                     _ = report.tick() => {
                         let array = DiagnosticArray {
                             header: Default::default(),

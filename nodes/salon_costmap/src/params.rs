@@ -18,6 +18,9 @@ pub struct MountParams {
 pub struct SalonParams {
     /// Costmap and occupancy mirror rate (wall clock) [Hz].
     pub publish_hz: f64,
+    /// viking_sim's lockstep: publish once per FeatureMap (per camera frame) right after taking it in,
+    /// instead of on the `publish_hz` timer, so the map the controller waits for holds that frame.
+    pub lockstep: bool,
     /// The map: `map_cells`² cells of `resolution` m, centred on the vehicle, in `odom_frame`.
     pub map_cells: i64,
     pub resolution: f64,
@@ -72,6 +75,7 @@ impl Default for SalonParams {
     fn default() -> Self {
         Self {
             publish_hz: 5.0,
+            lockstep: false,
             map_cells: 200,
             resolution: 0.5,
             odom_frame: "odom".into(),

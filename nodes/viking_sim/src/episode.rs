@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use farsight_courses::agreement::{Agreement, LocalMap, agreement};
 use farsight_courses::{
-    Course, EpisodeRecorder, EpisodeReport, Intervention, Outcome, ProtocolParams, Referee, Step,
-    render,
+    Course, EpisodeRecorder, EpisodeReport, Intervention, Latency, Outcome, ProtocolParams,
+    Referee, Step, render,
 };
 use farsight_msgs::{CostMap, nav_msgs::msg::MapMetaData, std_msgs::msg::Header};
 use farsight_world::{Grid, Pose2, World, truth::true_cost};
@@ -39,6 +39,8 @@ pub struct Episode {
     written: bool,
     /// The graph's cost map against the truth, every [`AGREEMENT_PERIOD_S`] of episode time.
     agreement: Vec<Agreement>,
+    /// Lockstep: each camera frame's wall time to its answer [s].
+    answer_latency_s: Vec<f64>,
 }
 
 /// How often the cost map's agreement with the true cost is sampled [s of episode time].
@@ -69,6 +71,7 @@ impl Episode {
             report_dir: report_dir.to_owned(),
             written: false,
             agreement: Vec::new(),
+            answer_latency_s: Vec::new(),
         })
     }
 
@@ -89,8 +92,14 @@ impl Episode {
     pub fn report(&self) -> EpisodeReport {
         EpisodeReport {
             costmap_agreement: self.agreement.clone(),
+            answer_latency: Latency::of(&self.answer_latency_s),
             ..self.recorder.report()
         }
+    }
+
+    /// Lockstep: the graph answered a camera frame `seconds` (wall clock) after it was sent.
+    pub fn observe_answer(&mut self, seconds: f64) {
+        self.answer_latency_s.push(seconds);
     }
 
     /// Compares the graph's cost map with the true cost (evaluation only: the result goes into the report,

@@ -32,8 +32,10 @@ impl Publishers {
     fn new(shell: &mut Shell<SimParams>) -> Result<Self, farsight_node::ShellError> {
         Ok(Self {
             clock: shell.publisher("/clock", qos::sensor_data())?,
-            imu: shell.publisher("/imu/data", qos::sensor_data())?,
-            odom: shell.publisher("/odom", qos::sensor_data())?,
+            // Faster than real time, a step's ten IMU samples leave within a millisecond: a writer history
+            // of five would lose half of them before they are sent.
+            imu: shell.publisher("/imu/data", qos::sensor_stream())?,
+            odom: shell.publisher("/odom", qos::sensor_stream())?,
             gps: shell.publisher("/gps/fix", qos::sensor_data())?,
             image: shell.publisher("/camera/image_raw", qos::sensor_data())?,
             info: shell.publisher("/camera/camera_info", qos::sensor_data())?,
@@ -109,16 +111,18 @@ const RESEND: Duration = Duration::from_millis(500);
 /// Lockstep: waits (wall time) for the graph's answer to `frame`: a command stamped at or after it, applied
 /// at the frame's time. Older commands (answers to frames sent again) are dropped, so what the vehicle does
 /// depends only on the answers, never on when they arrived. Without an answer within `timeout` the world
-/// goes on (and the watchdog stops the vehicle).
+/// goes on (and the watchdog stops the vehicle). The frame is sent again now and then, and so is the goal
+/// (`goal`): a node that starts while the world waits has not seen it. Whether it was answered.
 async fn await_answer(
     sim: &mut Sim,
     publishers: &Publishers,
     commands: &Subscription<AckermannDriveStamped>,
     frame: &Output,
+    goal: Option<(&Publisher<PoseStamped>, PoseStamped)>,
     timeout: Duration,
-) {
+) -> bool {
     let Output::Camera(image, _) = frame else {
-        return;
+        return false;
     };
     let frame_ns =
         i64::from(image.header.stamp.sec) * 1_000_000_000 + i64::from(image.header.stamp.nanosec);
@@ -131,7 +135,7 @@ async fn await_answer(
                     + i64::from(cmd.header.stamp.nanosec);
                 if stamp >= frame_ns {
                     apply(sim, &cmd);
-                    return;
+                    return true;
                 }
             }
             Ok(Err(e)) => tracing::warn!("undecodable /viking/cmd: {e:?}"),
@@ -140,11 +144,65 @@ async fn await_answer(
                     "lockstep: no answer to the frame at {:.2} s within {timeout:?}; advancing without one",
                     frame_ns as f64 * 1e-9
                 );
-                return;
+                return false;
             }
             Err(_) => {
                 publishers.publish(frame.clone()).await;
+                if let Some((publisher, pose)) = &goal
+                    && let Err(e) = publisher.async_publish(pose.clone()).await
+                {
+                    tracing::warn!("/goal_pose not published: {e:?}");
+                }
             }
+        }
+    }
+}
+
+/// Lockstep: the world starts once the graph is there, so that no node misses the first step's messages
+/// (they are not sent again) and every drive starts alike: when `/viking/cmd` has a publisher and the
+/// subscribers of every sensor topic have not changed for `SETTLED`, or after `timeout` in any case.
+async fn await_graph(
+    publishers: &Publishers,
+    commands: &Subscription<AckermannDriveStamped>,
+    node: &ros2_client::Node,
+    timeout: Duration,
+) {
+    const SETTLED: Duration = Duration::from_secs(2);
+    let p = publishers;
+    let counts = || {
+        [
+            p.clock.get_subscription_count(node),
+            p.imu.get_subscription_count(node),
+            p.odom.get_subscription_count(node),
+            p.image.get_subscription_count(node),
+            p.info.get_subscription_count(node),
+            p.lidar.get_subscription_count(node),
+            commands.get_publisher_count(node),
+        ]
+    };
+    let started = Instant::now();
+    // Counted only after a first sleep: the node learns of its own reader a moment after creating it.
+    let (mut last, mut since) = (None, Instant::now());
+    loop {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        let now = counts();
+        if last != Some(now) {
+            (last, since) = (Some(now), Instant::now());
+        }
+        if now[6] > 0 && since.elapsed() >= SETTLED {
+            tracing::info!(
+                "lockstep: the graph is up (subscribers of /clock, /imu/data, /odom, /camera/image_raw, \
+                 /camera/camera_info, /lidar/points: {:?}); the world starts",
+                &now[..6]
+            );
+            return;
+        }
+        if started.elapsed() >= timeout {
+            tracing::warn!(
+                "lockstep: no settled graph within {timeout:?} (/viking/cmd publishers {}); starting anyway",
+                now[6]
+            );
+            return;
         }
     }
 }
@@ -193,9 +251,14 @@ fn main() -> std::process::ExitCode {
             )),
             params.time_mode
         );
+        if lockstep {
+            let timeout = Duration::from_secs_f64(params.lockstep_timeout_s);
+            await_graph(&publishers, &commands, &shell.node, timeout).await;
+        }
         let started = Instant::now();
         loop {
             let outputs = tokio::task::block_in_place(|| sim.outputs());
+            let sent = Instant::now();
             let frame = outputs
                 .iter()
                 .find(|o| matches!(o, Output::Camera(..)))
@@ -227,7 +290,12 @@ fn main() -> std::process::ExitCode {
             }
             if let Some(frame) = frame {
                 let timeout = Duration::from_secs_f64(params.lockstep_timeout_s);
-                await_answer(&mut sim, &publishers, &commands, &frame, timeout).await;
+                let goal = scenario
+                    .goal
+                    .map(|goal| (&goal_publisher, messages::goal_pose(goal, sim.time())));
+                if await_answer(&mut sim, &publishers, &commands, &frame, goal, timeout).await {
+                    sim.observe_answer(sent.elapsed());
+                }
             }
             for event in sim.advance() {
                 let over = matches!(event, SimEvent::EpisodeFinished(..));

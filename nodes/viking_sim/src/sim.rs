@@ -191,6 +191,14 @@ impl Sim {
             .map_err(|e| SimError::Command(e.to_string()))
     }
 
+    /// Lockstep: the graph answered a camera frame `latency` (wall clock) after it was sent; the episode
+    /// report gives the distribution (the camera → command latency of this machine's graph).
+    pub fn observe_answer(&mut self, latency: std::time::Duration) {
+        if let Some(episode) = &mut self.episode {
+            episode.observe_answer(latency.as_secs_f64());
+        }
+    }
+
     /// The graph's cost map, judged against the true cost for the episode report (on a course).
     pub fn observe_costmap(&mut self, map: &farsight_msgs::CostMap) {
         let t = self.time().as_secs_f64();
