@@ -70,17 +70,6 @@ pub fn methods(data: &Path, extra: &[String]) -> Result<Vec<Method>> {
             .with_context(|| format!("--model {arg:?}: expected NAME=DECODER.onnx"))?;
         methods.push(Method::new(name, Some(PathBuf::from(decoder)), false));
     }
-    for m in &methods {
-        if let Some(d) = &m.decoder
-            && !d.exists()
-        {
-            bail!(
-                "{}: no decoder at {} (LRN's and DOS's come from `cargo xtask evaluate`)",
-                m.name,
-                d.display()
-            );
-        }
-    }
     Ok(methods)
 }
 
@@ -113,6 +102,18 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
         .iter()
         .filter(|m| only.is_empty() || only.contains(&m.name))
         .collect();
+    // Only the methods driven need their decoders: `--only NFE` runs before `cargo xtask evaluate`.
+    for m in &driven {
+        if let Some(d) = &m.decoder
+            && !d.exists()
+        {
+            bail!(
+                "{}: no decoder at {} (LRN's and DOS's come from `cargo xtask evaluate`)",
+                m.name,
+                d.display()
+            );
+        }
+    }
     let bin = farsight.parent().context("the farsight binary's folder")?;
     let drives = out.join("drives");
     let total = courses.len() * seeds.len() * driven.len();
