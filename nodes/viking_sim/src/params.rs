@@ -67,10 +67,11 @@ impl NodeParams for SimParams {
             "time_mode",
             "realtime, fast or lockstep",
         )?;
+        // Bounded so that the wall time of a step (step / speed_factor) is a representable Duration.
         ensure(
-            self.speed_factor >= 0.0 && self.speed_factor.is_finite(),
+            self.speed_factor == 0.0 || (1e-3..=1e6).contains(&self.speed_factor),
             "speed_factor",
-            "a finite factor >= 0 (0 = as fast as possible)",
+            "0 (as fast as possible) or a factor in 1e-3..=1e6",
         )?;
         ensure(
             (10..=1000).contains(&self.step_hz),
@@ -105,7 +106,11 @@ impl NodeParams for SimParams {
             "camera",
             CAMERAS.join(", "),
         )?;
-        ensure(self.lockstep_timeout_s > 0.0, "lockstep_timeout_s", "> 0 s")?;
+        ensure(
+            self.lockstep_timeout_s > 0.0 && self.lockstep_timeout_s <= 3600.0,
+            "lockstep_timeout_s",
+            "a time in (0, 3600] s",
+        )?;
         ensure(
             self.world_seed >= 0 && self.noise_seed >= 0,
             "world_seed",
@@ -139,6 +144,26 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(off.validate().unwrap_err().key, "imu_hz");
+        // Values that validated once and then panicked turning into a Duration.
+        for (key, bad) in [
+            (
+                "lockstep_timeout_s",
+                SimParams {
+                    lockstep_timeout_s: f64::INFINITY,
+                    ..Default::default()
+                },
+            ),
+            (
+                "speed_factor",
+                SimParams {
+                    time_mode: "fast".into(),
+                    speed_factor: 1e-300,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            assert_eq!(bad.validate().unwrap_err().key, key);
+        }
         let bad = SimParams {
             time_mode: "slow".into(),
             ..Default::default()
