@@ -53,9 +53,13 @@ impl FeatureMap {
     pub const ENCODING_FLOAT32: u8 = 0;
     pub const ENCODING_FLOAT16: u8 = 1;
 
-    /// Number of values C·h·w that the dimensions promise.
+    /// Number of values C·h·w that the dimensions promise; `usize::MAX` where that overflows (no payload is
+    /// that long, so such a map never validates — a wrapped product could have matched an empty one).
     pub fn len(&self) -> usize {
-        self.channels as usize * self.height as usize * self.width as usize
+        (self.channels as usize)
+            .checked_mul(self.height as usize)
+            .and_then(|n| n.checked_mul(self.width as usize))
+            .unwrap_or(usize::MAX)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -288,6 +292,20 @@ mod tests {
             err,
             "FeatureMap: data is 23 values long, expected channels*height*width = 2*3*4 = 24"
         );
+    }
+
+    #[test]
+    fn dimensions_whose_product_overflows_are_rejected() {
+        // 2^22 · 2^21 · 2^21 = 2^64: wrapped, it is 0 and an empty payload matched it.
+        let map = FeatureMap {
+            channels: 1 << 22,
+            height: 1 << 21,
+            width: 1 << 21,
+            data: Vec::new(),
+            ..feature_map()
+        };
+        let err = map.validate().unwrap_err().to_string();
+        assert!(err.contains("data is 0 values long"), "{err}");
     }
 
     #[test]
