@@ -56,9 +56,12 @@ fn parse_rate(text: &str) -> Result<Rate, String> {
     if text == "max" {
         return Ok(Rate::Max);
     }
+    // Bounded so that a message's wall-clock offset (log time / factor) is a representable Duration.
     match text.parse::<f64>() {
-        Ok(f) if f.is_finite() && f > 0.0 => Ok(Rate::Factor(f)),
-        _ => Err(format!("`{text}` is neither `max` nor a positive factor")),
+        Ok(f) if (1e-3..=1e6).contains(&f) => Ok(Rate::Factor(f)),
+        _ => Err(format!(
+            "`{text}` is neither `max` nor a factor in 1e-3..=1e6"
+        )),
     }
 }
 

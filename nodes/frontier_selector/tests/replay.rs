@@ -292,6 +292,11 @@ fn bad_command_lines_are_refused() {
     let o = s(&output);
     for (args, says) in [
         (vec![s(&input), "-o", o, "--rate", "fast"], "neither `max`"),
+        // Once accepted, then a panic turning the pace into a Duration.
+        (
+            vec![s(&input), "-o", o, "--rate", "1e-300"],
+            "neither `max`",
+        ),
         (
             vec![s(&input), "-o", o, "--topics", "/camera/image_raw"],
             "not an input",
