@@ -3,7 +3,6 @@
 //! Latest frame wins: the subscriptions overwrite a one-frame slot and the model takes whatever is newest
 //! when it is free, so when inference is slower than the camera stale frames are dropped, never queued.
 
-use std::collections::HashSet;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -12,7 +11,7 @@ use farsight_msgs::{
     diagnostic_msgs::msg::DiagnosticArray,
     sensor_msgs::msg::{CameraInfo, CompressedImage, Image},
 };
-use farsight_node::{Shell, qos, system_now_ns};
+use farsight_node::{Problems, Shell, qos, system_now_ns};
 use radio_features::{Input, Latency, RadioFeatures, RadioParams};
 use ros2_client::{Publisher, Subscription};
 use tokio::sync::Notify;
@@ -21,6 +20,9 @@ const IMAGE: &str = "/camera/image_raw";
 const COMPRESSED: &str = "/camera/image_raw/compressed";
 const INFO: &str = "/camera/camera_info";
 const FEATURES: &str = "/radio/features";
+/// Problems keys: a frame the model could not take, and features sent without intrinsics.
+const FRAMES: &str = "frames";
+const INTRINSICS: &str = "intrinsics";
 
 /// The newest frame not yet taken by the model, with when it was received.
 #[derive(Default)]
@@ -66,9 +68,10 @@ async fn feed<T: 'static + serde::de::DeserializeOwned>(
     }
 }
 
-/// Logs a warning the first time it is seen, then only at debug level (one per encoding, not one per frame).
-fn warn_once(seen: &mut HashSet<String>, message: String) {
-    if seen.insert(message.clone()) {
+/// Logs a warning when `message` is new for its kind, else at debug level: one warning per change of
+/// problem, not one per frame, and one problem kept per kind however many image sizes come.
+fn warn_on_change(problems: &mut Problems, kind: &str, message: String) {
+    if problems.report(kind, &message) {
         tracing::warn!("{message}");
     } else {
         tracing::debug!("{message}");
@@ -143,7 +146,7 @@ fn main() -> std::process::ExitCode {
                 }
             });
 
-            let mut warned = HashSet::new();
+            let mut problems = Problems::default();
             loop {
                 tokio::select! {
                     info = infos.async_take() => match info {
@@ -164,8 +167,10 @@ fn main() -> std::process::ExitCode {
                         }
                         match tokio::task::block_in_place(|| core.process(&input)) {
                             Ok(done) => {
-                                if let Some(why) = done.uncalibrated {
-                                    warn_once(&mut warned, format!("features without intrinsics: {why}"));
+                                problems.clear(FRAMES);
+                                match done.uncalibrated {
+                                    Some(why) => warn_on_change(&mut problems, INTRINSICS, format!("features without intrinsics: {why}")),
+                                    None => problems.clear(INTRINSICS),
                                 }
                                 if let Err(e) = publisher.async_publish(done.map).await {
                                     tracing::warn!("FeatureMap not sent: {e:?}");
@@ -176,7 +181,7 @@ fn main() -> std::process::ExitCode {
                                     .expect("latency")
                                     .record(done.timing, received.elapsed().as_secs_f64());
                             }
-                            Err(e) => warn_once(&mut warned, e.to_string()),
+                            Err(e) => warn_on_change(&mut problems, FRAMES, e.to_string()),
                         }
                     }
                 }
