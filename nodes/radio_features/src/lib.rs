@@ -69,6 +69,14 @@ pub fn features_chw(
         shape: shape.to_vec(),
         what,
     };
+    // A channel-less output, or one whose values are not as many as its shape says, holds no features
+    // (and would panic the token transpose below).
+    if shape.last() == Some(&0) || (layout == Layout::Bchw && shape.get(1) == Some(&0)) {
+        return Err(wrong("at least one channel".into()));
+    }
+    if shape.iter().product::<usize>() != values.len() {
+        return Err(wrong(format!("its {} values", values.len())));
+    }
     match (layout, shape) {
         (Layout::Bchw, &[1, c, sh, sw]) if [sh, sw] == grid => Ok((c, values)),
         (Layout::Bchw, _) => Err(wrong(format!("[1, C, {h}, {w}] (bchw)"))),
@@ -265,7 +273,20 @@ mod tests {
         assert_eq!(chw, [0., 1., 2., 3., 4., 5., 10., 11., 12., 13., 14., 15.]);
         let e = features_chw(&[1, 7, 2], values, Layout::Bnc { prefix_tokens: 0 }, [2, 3]);
         assert!(e.unwrap_err().to_string().contains("0 prefix tokens"));
-        let e = features_chw(&[1, 384, 16, 22], vec![], Layout::Bchw, [16, 16]).unwrap_err();
+        // No channels, or fewer values than the shape says: errors, not a panic.
+        let e = features_chw(&[1, 7, 0], vec![], layout, [2, 3]).unwrap_err();
+        assert!(e.to_string().contains("at least one channel"), "{e}");
+        let e = features_chw(&[1, 7, 2], vec![0.0; 5], layout, [2, 3]).unwrap_err();
+        assert!(e.to_string().contains("its 5 values"), "{e}");
+        let e = features_chw(&[1, 0, 16, 16], vec![], Layout::Bchw, [16, 16]).unwrap_err();
+        assert!(e.to_string().contains("at least one channel"), "{e}");
+        let e = features_chw(
+            &[1, 384, 16, 22],
+            vec![0.0; 384 * 16 * 22],
+            Layout::Bchw,
+            [16, 16],
+        )
+        .unwrap_err();
         assert_eq!(
             e.to_string(),
             "model output [1, 384, 16, 22] does not hold [1, C, 16, 16] (bchw)"
