@@ -49,6 +49,11 @@ pub enum FrameError {
     Decode { format: String, error: String },
 }
 
+/// The largest compressed camera image decoded: 8192 px a side, 256 MiB of decoder memory (a 1920×1200
+/// camera needs 7 MB).
+pub const MAX_COMPRESSED_SIDE_PX: u32 = 8192;
+pub const MAX_COMPRESSED_ALLOC_BYTES: u64 = 256 << 20;
+
 impl<'a> Frame<'a> {
     /// The pixels of a raw image; rows are repacked only when `step` pads them.
     pub fn from_image(image: &'a Image) -> Result<Self, FrameError> {
@@ -116,11 +121,16 @@ impl<'a> Frame<'a> {
         } else {
             return Err(FrameError::Encoding(image.format.clone()));
         };
-        let decoded = image::load_from_memory_with_format(&image.data, kind).map_err(|e| {
-            FrameError::Decode {
-                format: image.format.clone(),
-                error: e.to_string(),
-            }
+        // A few bytes of header can promise gigapixels: bound the size before anything is allocated.
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_COMPRESSED_SIDE_PX);
+        limits.max_image_height = Some(MAX_COMPRESSED_SIDE_PX);
+        limits.max_alloc = Some(MAX_COMPRESSED_ALLOC_BYTES);
+        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&image.data), kind);
+        reader.limits(limits);
+        let decoded = reader.decode().map_err(|e| FrameError::Decode {
+            format: image.format.clone(),
+            error: e.to_string(),
         })?;
         let (width, height) = (decoded.width(), decoded.height());
         let (pixels, data) = match decoded {
@@ -179,6 +189,26 @@ mod tests {
             Frame::from_compressed(&tiff),
             Err(FrameError::Encoding(f)) if f == "tiff"
         ));
+    }
+
+    /// A 9000 px wide PNG is a few hundred bytes, and it is refused before it is decoded.
+    #[test]
+    fn an_oversized_compressed_image_is_refused() {
+        let wide = image::GrayImage::new(MAX_COMPRESSED_SIDE_PX + 808, 1);
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        wide.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+        let msg = CompressedImage {
+            format: "png".into(),
+            data: bytes.into_inner(),
+            ..Default::default()
+        };
+        match Frame::from_compressed(&msg) {
+            Err(FrameError::Decode { format, error }) => {
+                assert_eq!(format, "png");
+                assert!(error.to_lowercase().contains("limit"), "{error}");
+            }
+            other => panic!("{:?}", other.map(|f| (f.width, f.height))),
+        }
     }
 
     #[test]
