@@ -286,6 +286,32 @@ fn a_node_that_keeps_crashing_is_restarted_with_growing_delays() {
     assert_eq!(launcher.wait(Duration::from_secs(5)).code(), Some(0));
 }
 
+/// Exit code 2 is a farsight node refusing its configuration: respawning it would fail forever.
+#[test]
+fn a_node_that_refuses_its_configuration_is_not_respawned() {
+    let repo = Repo::new();
+    repo.node("misconfigured", "echo started\nexit 2");
+    repo.node("long", SLEEPER);
+    let yaml = format!(
+        "launch:\n{}{}",
+        node_yaml(
+            "misconfigured",
+            "    respawn: true\n    respawn_delay: 0.1\n"
+        ),
+        node_yaml("long", "")
+    );
+    let mut launcher = repo.launch(&yaml, 3.0);
+    let long = launcher.node_pid("long");
+    launcher.next_err(|l| l.contains("refused its configuration") && l.contains("not restarting"));
+    // Ten respawn delays later it has still started only once, and the others run on.
+    std::thread::sleep(Duration::from_millis(1000));
+    assert!(alive(long));
+    launcher.signal(Signal::INT);
+    assert_eq!(launcher.wait(Duration::from_secs(5)).code(), Some(0));
+    let out = launcher.stdout.everything();
+    assert_eq!(out.matches("[misconfigured] started").count(), 1, "{out}");
+}
+
 #[test]
 fn sigint_stops_every_node_within_the_grace_period_and_leaves_nothing_behind() {
     let repo = Repo::new();

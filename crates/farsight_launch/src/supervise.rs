@@ -143,6 +143,10 @@ async fn stop_requested(stop: &mut watch::Receiver<bool>) {
     let _ = stop.wait_for(|stop| *stop).await;
 }
 
+/// The exit code of a farsight node that could not start with what it was given (`farsight_node::run`: bad
+/// parameters, a missing model or course file); a respawn would fail the same way.
+const REFUSED_CONFIGURATION: i32 = 2;
+
 async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Duration) -> End {
     let name = node.name.as_str();
     let mut backoff = Backoff::new(node.respawn_delay);
@@ -175,6 +179,19 @@ async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Durat
                 let end = tokio::select! {
                     status = child.wait() => {
                         match status {
+                            Ok(status) if status.code() == Some(REFUSED_CONFIGURATION) => {
+                                // Starting it again would only fail again, forever.
+                                error!(
+                                    node = name,
+                                    "exited with code {REFUSED_CONFIGURATION}: it refused its configuration \
+                                     (parameters, arguments or files; its last lines above say which); \
+                                     not restarting"
+                                );
+                                return End::Exited {
+                                    name: node.name.clone(),
+                                    shutdown: node.shutdown_on_exit,
+                                };
+                            }
                             Ok(status) => log_exit(name, status, node.respawn),
                             Err(e) => error!(node = name, "cannot wait for the process: {e}"),
                         }
