@@ -635,6 +635,14 @@ impl FileStream {
             match event {
                 IndexedReadEvent::ReadChunkRequest { offset, length } => {
                     self.offset = offset;
+                    // The length comes from the file's chunk index: check it before allocating for it.
+                    if offset.saturating_add(length as u64) > self.size {
+                        let what = format!(
+                            "the chunk index puts a chunk of {length} bytes at offset {offset}, past the end of the file ({} bytes)",
+                            self.size
+                        );
+                        return Some(Err(BagError::invalid(&self.path, what)));
+                    }
                     buf.resize(length, 0);
                     let read = file
                         .seek(SeekFrom::Start(offset))

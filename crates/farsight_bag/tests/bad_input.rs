@@ -252,3 +252,37 @@ fn unknown_channel_and_schema_ids_are_named() {
         "{text}"
     );
 }
+
+/// A chunk index whose chunk runs past the end of the file is an error naming it, before anything is
+/// allocated for it (the reader resized its buffer to whatever the index said: here 1 TiB).
+#[test]
+fn a_chunk_index_past_the_end_of_the_file_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = raw_mcap(&tmp.path().join("i.mcap"), "ros2", "cdr", true);
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let index = &summary.chunk_indexes[0];
+    assert_eq!(index.compression, "");
+    // ChunkIndex: ..., compression (u32 length, here 0), compressed_size (u64), uncompressed_size (u64).
+    let mut before = 0u32.to_le_bytes().to_vec();
+    before.extend(index.compressed_size.to_le_bytes());
+    before.extend(index.uncompressed_size.to_le_bytes());
+    let mut after = 0u32.to_le_bytes().to_vec();
+    after.extend((1u64 << 40).to_le_bytes());
+    after.extend(index.uncompressed_size.to_le_bytes());
+    patch(&path, &before, &after);
+    // The footer's summary CRC (the last 4 bytes before the 8-byte magic) set to 0, "not computed", so
+    // that the summary is still read and the index used.
+    let mut bytes = std::fs::read(&path).unwrap();
+    let n = bytes.len();
+    bytes[n - 12..n - 8].copy_from_slice(&[0; 4]);
+    std::fs::write(&path, bytes).unwrap();
+
+    let (read, errors) = read_until_error(&path);
+    assert!(read.is_empty());
+    let text = errors[0].to_string();
+    assert!(
+        text.contains("i.mcap") && text.contains("past the end of the file"),
+        "{text}"
+    );
+}
