@@ -64,12 +64,14 @@ impl Grid {
         }
     }
 
-    /// The cell index holding odom point (x, y), if inside the map.
+    /// The cell index holding odom point (x, y), if inside the map. In f64, so that a finite but huge
+    /// coordinate (a LiDAR return or a pose from a broken driver) is off the map instead of an overflow.
     pub fn index(&self, x: f64, y: f64) -> Option<usize> {
-        let i = (x / self.resolution).floor() as i64 - self.origin[0];
-        let j = (y / self.resolution).floor() as i64 - self.origin[1];
-        let s = self.side as i64;
-        ((0..s).contains(&i) && (0..s).contains(&j)).then(|| (j * s + i) as usize)
+        let i = (x / self.resolution).floor() - self.origin[0] as f64;
+        let j = (y / self.resolution).floor() - self.origin[1] as f64;
+        let s = self.side as f64;
+        ((0.0..s).contains(&i) && (0.0..s).contains(&j))
+            .then(|| j as usize * self.side + i as usize)
     }
 
     /// Odom position of the map's lower-left corner.
@@ -83,10 +85,12 @@ impl Grid {
     /// Scrolls so that the vehicle at odom (x, y) is in the centre cell.
     pub fn centre_on(&mut self, x: f64, y: f64) {
         let half = (self.side / 2) as i64;
-        let target = [
-            (x / self.resolution).floor() as i64 - half,
-            (y / self.resolution).floor() as i64 - half,
-        ];
+        // Clamped well inside i64 so that the shift below cannot overflow; any jump beyond the map's side
+        // empties it all the same.
+        const FAR_CELLS: f64 = (1u64 << 52) as f64;
+        let cell =
+            |v: f64| (v / self.resolution).floor().clamp(-FAR_CELLS, FAR_CELLS) as i64 - half;
+        let target = [cell(x), cell(y)];
         let (dx, dy) = (target[0] - self.origin[0], target[1] - self.origin[1]);
         if dx == 0 && dy == 0 {
             return;
@@ -160,6 +164,28 @@ mod tests {
         let b2 = g.index(-2.4, 2.1).unwrap();
         assert!(!g.known[b2] && g.step(b2) == 0.0);
         assert_eq!(g.descriptor(g.index(1.2, -0.3).unwrap()), &[1.0, 2.0]);
+    }
+
+    /// Finite but huge coordinates are off the map, and a pose out there scrolls the map empty; neither
+    /// overflows (the i64 arithmetic did).
+    #[test]
+    fn huge_coordinates_are_off_the_map_and_do_not_overflow() {
+        let mut g = Grid::new(10, 0.5, 1);
+        g.centre_on(0.0, 0.0);
+        let a = g.index(0.3, 0.3).unwrap();
+        g.blend(a, &[1.0], 1.0);
+        for (x, y) in [
+            (1e30, 0.0),
+            (-1e30, 0.0),
+            (0.0, f64::MAX),
+            (f64::MIN, f64::MIN),
+        ] {
+            assert_eq!(g.index(x, y), None, "({x}, {y})");
+        }
+        g.centre_on(1e300, -1e300);
+        g.centre_on(0.0, 0.0);
+        assert_eq!(g.origin, [-5, -5]);
+        assert!(g.known.iter().all(|k| !k), "the map came back empty");
     }
 
     #[test]
