@@ -52,9 +52,11 @@
       weight: 0.5
       target_speed_m_s: 4.0
       slow_down_distance_m: 8.0
-    recovery:                     # when every trajectory tried is lethal: back up straight, then plan again
+    recovery:                     # when every trajectory tried is lethal, or stalled: back up straight, then plan again
       after_s: 1.0                # no safe trajectory this long first (ROS time); 0 = never back up [s]
       distance_m: 3.0
       speed_m_s: 1.0
       rear_clearance_m: 1.0       # the way back is read this far beyond distance_m behind the rear axle [m]
       half_width_m: 0.75          # ... on the centre line and this far to either side [m]
+      stall_s: 10.0               # also back up after driving this long (ROS time) without moving ... [s]; 0 = never
+      stall_distance_m: 0.5       # ... this far [m] (Nav2's progress checker)

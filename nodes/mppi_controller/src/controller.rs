@@ -1,7 +1,8 @@
 //! The node's core: keeps the newest odometry, cost map and waypoint, and on every tick either commands a
 //! stop (an input missing, stale or silent, the waypoint reached, no safe trajectory, a non-finite solution)
 //! or runs MPPI and commands the first step of the chosen sequence. When no trajectory tried is safe for
-//! `recovery.after_s` it backs up straight over ground the cost map calls passable, then plans again.
+//! `recovery.after_s`, or the vehicle has stalled while driving (less than `recovery.stall_distance_m` in
+//! `recovery.stall_s`), it backs up straight over ground the cost map calls passable, then plans again.
 
 use farsight_msgs::{
     CostMap,
@@ -92,7 +93,7 @@ pub enum Status {
         fell_back_to_best: bool,
     },
     Stopped(StopReason),
-    /// Backing up: no trajectory tried was safe for `recovery.after_s`.
+    /// Backing up: no trajectory tried was safe for `recovery.after_s`, or the vehicle stalled.
     Recovering {
         /// How far it has backed up so far [m].
         backed_m: f64,
@@ -137,6 +138,8 @@ pub struct Controller {
     /// Since when (ROS time) no trajectory tried has been safe.
     blocked_since_ns: Option<i64>,
     backing: Option<Backing>,
+    /// Where and when (ROS time) the vehicle last was `recovery.stall_distance_m` from here while driving.
+    progress: Option<(f64, f64, i64)>,
     /// Lockstep: the newest stamp answered, and the stamp waiting for an answer with when (wall clock) it
     /// first arrived.
     answered_ns: i64,
@@ -169,6 +172,7 @@ impl Controller {
             status: Status::Stopped(StopReason::Missing(Input::Odometry)),
             blocked_since_ns: None,
             backing: None,
+            progress: None,
             answered_ns: i64::MIN,
             pending: None,
         }
@@ -253,6 +257,8 @@ impl Controller {
         match self.drive(now_ns, wall_ns) {
             Ok(out) => out,
             Err(reason) => {
+                // Standing still on purpose is not a stall.
+                self.progress = None;
                 self.status = Status::Stopped(reason);
                 self.command(now_ns, 0.0, self.last_steering)
             }
@@ -365,6 +371,27 @@ impl Controller {
             });
         }
         self.blocked_since_ns = None;
+        let r = &self.params.recovery;
+        let anchor = *self.progress.get_or_insert((odom.x, odom.y, now_ns));
+        if (odom.x - anchor.0).hypot(odom.y - anchor.1) >= r.stall_distance_m {
+            self.progress = Some((odom.x, odom.y, now_ns));
+        } else if r.stall_s > 0.0
+            && ns_to_s(now_ns - anchor.2) >= r.stall_s
+            && clear_behind(
+                grid,
+                &odom,
+                r.distance_m + r.rear_clearance_m,
+                r.half_width_m,
+                &self.params,
+            )
+        {
+            self.progress = None;
+            self.backing = Some(Backing {
+                from: (odom.x, odom.y),
+                started_ns: now_ns,
+            });
+            return Ok(self.back_up(now_ns, 0.0));
+        }
         self.status = Status::Driving {
             cost: solution.cost,
             fell_back_to_best: solution.fell_back_to_best,

@@ -160,6 +160,11 @@ pub struct RecoveryParams {
     pub rear_clearance_m: f64,
     /// Half the vehicle's width: the way back is read on the centre line and this far to either side [m].
     pub half_width_m: f64,
+    /// Backing up also when, while driving, the vehicle has moved less than `stall_distance_m` in this
+    /// long (ROS time): the best plan is to stand still (every way on is lethal but waiting), or the wheels
+    /// spin — Nav2's progress checker; 0: never [s].
+    pub stall_s: f64,
+    pub stall_distance_m: f64,
 }
 
 impl Default for RecoveryParams {
@@ -170,6 +175,8 @@ impl Default for RecoveryParams {
             speed_m_s: 1.0,
             rear_clearance_m: 1.0,
             half_width_m: 0.75,
+            stall_s: 10.0,
+            stall_distance_m: 0.5,
         }
     }
 }
@@ -415,7 +422,9 @@ impl NodeParams for MppiParams {
             "(0, 3] m/s",
         )?;
         non_negative(r.rear_clearance_m, "recovery.rear_clearance_m")?;
-        non_negative(r.half_width_m, "recovery.half_width_m")
+        non_negative(r.half_width_m, "recovery.half_width_m")?;
+        non_negative(r.stall_s, "recovery.stall_s")?;
+        positive(r.stall_distance_m, "recovery.stall_distance_m")
     }
 }
 

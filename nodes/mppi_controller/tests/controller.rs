@@ -374,6 +374,50 @@ fn boxed_in_behind_too_or_with_recovery_off_it_stays_stopped() {
     }
 }
 
+/// Wheels spinning in mud: commanded forward on a free map, the vehicle does not move. After
+/// `recovery.stall_s` it backs up (Nav2's progress checker), and while the clock runs before that, or with
+/// the stall check off, it keeps driving.
+#[test]
+fn a_vehicle_that_does_not_move_for_stall_s_backs_up() {
+    let stuck = Sim::default();
+    let run = |stall_s: f64| {
+        let mut c = Controller::new(&MppiParams {
+            recovery: mppi_controller::RecoveryParams {
+                stall_s,
+                ..Default::default()
+            },
+            ..test_params()
+        });
+        let mut statuses = Vec::new();
+        // From 1 s: a cost map's evidence at 0 counts as none.
+        for tick in 0..=(12 * S / TICK_NS) {
+            let now = S + tick * TICK_NS;
+            c.on_odometry(&stuck.odometry(now), now).unwrap();
+            c.on_costmap(&costmap(now, |_, _| false), now).unwrap();
+            c.on_waypoint(&waypoint(20.0, 0.0, 0.0, now), now).unwrap();
+            let out = c.tick(now, now);
+            statuses.push((now, c.status().clone(), out.command.drive.speed));
+        }
+        statuses
+    };
+    let first_recovery = |statuses: &[(i64, Status, f32)]| {
+        statuses
+            .iter()
+            .find(|(_, status, _)| matches!(status, Status::Recovering { .. }))
+            .map(|(now, _, speed)| (*now, *speed))
+    };
+    let (at, speed) = first_recovery(&run(10.0)).expect("it backs up");
+    assert_eq!(at, S + 10 * S, "after stall_s of driving without moving");
+    assert!(speed < 0.0, "backing up: {speed}");
+    let off = run(0.0);
+    assert_eq!(first_recovery(&off), None);
+    assert!(
+        off.iter()
+            .all(|(_, status, speed)| matches!(status, Status::Driving { .. }) && *speed > 0.0),
+        "with the check off it keeps commanding forward"
+    );
+}
+
 /// A controller that has had one good tick at `now` with fresh inputs.
 fn driving(now: i64) -> Controller {
     let mut c = Controller::new(&MppiParams {
