@@ -347,50 +347,32 @@ impl Controller {
             self.mppi.reset();
             return Err(StopReason::NonFinite);
         }
-        if solution.collides {
-            let since_ns = *self.blocked_since_ns.get_or_insert(now_ns);
-            let r = &self.params.recovery;
-            if r.after_s > 0.0
-                && ns_to_s(now_ns - since_ns) >= r.after_s
-                && clear_behind(
-                    grid,
-                    &odom,
-                    r.distance_m + r.rear_clearance_m,
-                    r.half_width_m,
-                    &self.params,
-                )
-            {
-                self.backing = Some(Backing {
-                    from: (odom.x, odom.y),
-                    started_ns: now_ns,
-                });
-                return Ok(self.back_up(now_ns, 0.0));
-            }
-            return Err(StopReason::NoSafePath {
-                cost: solution.best_sample_cost,
-            });
-        }
-        self.blocked_since_ns = None;
         let r = &self.params.recovery;
-        let anchor = *self.progress.get_or_insert((odom.x, odom.y, now_ns));
-        if (odom.x - anchor.0).hypot(odom.y - anchor.1) >= r.stall_distance_m {
-            self.progress = Some((odom.x, odom.y, now_ns));
-        } else if r.stall_s > 0.0
-            && ns_to_s(now_ns - anchor.2) >= r.stall_s
-            && clear_behind(
+        let way_back_clear = || {
+            clear_behind(
                 grid,
                 &odom,
                 r.distance_m + r.rear_clearance_m,
                 r.half_width_m,
                 &self.params,
             )
-        {
-            self.progress = None;
-            self.backing = Some(Backing {
-                from: (odom.x, odom.y),
-                started_ns: now_ns,
+        };
+        if solution.collides {
+            let since_ns = *self.blocked_since_ns.get_or_insert(now_ns);
+            if r.after_s > 0.0 && ns_to_s(now_ns - since_ns) >= r.after_s && way_back_clear() {
+                return Ok(self.start_backing(&odom, now_ns));
+            }
+            return Err(StopReason::NoSafePath {
+                cost: solution.best_sample_cost,
             });
-            return Ok(self.back_up(now_ns, 0.0));
+        }
+        self.blocked_since_ns = None;
+        let anchor = *self.progress.get_or_insert((odom.x, odom.y, now_ns));
+        if (odom.x - anchor.0).hypot(odom.y - anchor.1) >= r.stall_distance_m {
+            self.progress = Some((odom.x, odom.y, now_ns));
+        } else if r.stall_s > 0.0 && ns_to_s(now_ns - anchor.2) >= r.stall_s && way_back_clear() {
+            self.progress = None;
+            return Ok(self.start_backing(&odom, now_ns));
         }
         self.status = Status::Driving {
             cost: solution.cost,
@@ -404,6 +386,15 @@ impl Controller {
     /// The last command before the node exits: speed 0, the steering kept.
     pub fn final_stop(&mut self, now_ns: i64) -> Output {
         self.command(now_ns, 0.0, self.last_steering)
+    }
+
+    /// Begins backing up from where the vehicle is.
+    fn start_backing(&mut self, odom: &Odom, now_ns: i64) -> Output {
+        self.backing = Some(Backing {
+            from: (odom.x, odom.y),
+            started_ns: now_ns,
+        });
+        self.back_up(now_ns, 0.0)
     }
 
     /// Straight back at the recovery speed; the plan is void once the vehicle has moved.
