@@ -97,6 +97,8 @@ pub enum Status {
     Recovering {
         /// How far it has backed up so far [m].
         backed_m: f64,
+        /// Why: it stalled (true), or no trajectory tried was safe.
+        stalled: bool,
     },
 }
 
@@ -105,6 +107,7 @@ pub enum Status {
 struct Backing {
     from: (f64, f64),
     started_ns: i64,
+    stalled: bool,
 }
 
 /// One tick's messages.
@@ -360,7 +363,7 @@ impl Controller {
         if solution.collides {
             let since_ns = *self.blocked_since_ns.get_or_insert(now_ns);
             if r.after_s > 0.0 && ns_to_s(now_ns - since_ns) >= r.after_s && way_back_clear() {
-                return Ok(self.start_backing(&odom, now_ns));
+                return Ok(self.start_backing(&odom, now_ns, false));
             }
             return Err(StopReason::NoSafePath {
                 cost: solution.best_sample_cost,
@@ -372,7 +375,7 @@ impl Controller {
             self.progress = Some((odom.x, odom.y, now_ns));
         } else if r.stall_s > 0.0 && ns_to_s(now_ns - anchor.2) >= r.stall_s && way_back_clear() {
             self.progress = None;
-            return Ok(self.start_backing(&odom, now_ns));
+            return Ok(self.start_backing(&odom, now_ns, true));
         }
         self.status = Status::Driving {
             cost: solution.cost,
@@ -388,18 +391,20 @@ impl Controller {
         self.command(now_ns, 0.0, self.last_steering)
     }
 
-    /// Begins backing up from where the vehicle is.
-    fn start_backing(&mut self, odom: &Odom, now_ns: i64) -> Output {
+    /// Begins backing up from where the vehicle is, because it stalled or because nothing was safe.
+    fn start_backing(&mut self, odom: &Odom, now_ns: i64, stalled: bool) -> Output {
         self.backing = Some(Backing {
             from: (odom.x, odom.y),
             started_ns: now_ns,
+            stalled,
         });
         self.back_up(now_ns, 0.0)
     }
 
     /// Straight back at the recovery speed; the plan is void once the vehicle has moved.
     fn back_up(&mut self, now_ns: i64, backed_m: f64) -> Output {
-        self.status = Status::Recovering { backed_m };
+        let stalled = self.backing.is_some_and(|b| b.stalled);
+        self.status = Status::Recovering { backed_m, stalled };
         self.mppi.reset();
         let speed = -(self.params.recovery.speed_m_s as f32);
         self.command(now_ns, speed, 0.0)
@@ -508,9 +513,14 @@ impl Controller {
                 values.push(kv("fell_back_to_best", fell_back_to_best.to_string()));
                 (0, "driving".to_owned())
             }
-            Status::Recovering { backed_m } => {
+            Status::Recovering { backed_m, stalled } => {
                 values.push(kv("backed_m", format!("{backed_m:.2}")));
-                (1, "backing up: no safe trajectory".to_owned())
+                let why = if *stalled {
+                    "no progress while driving"
+                } else {
+                    "no safe trajectory"
+                };
+                (1, format!("backing up: {why}"))
             }
             Status::Stopped(reason) => {
                 let level = if matches!(reason, StopReason::WaypointReached { .. }) {

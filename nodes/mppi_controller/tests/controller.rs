@@ -403,7 +403,7 @@ fn a_vehicle_that_does_not_move_for_stall_s_backs_up() {
     let first_recovery = |statuses: &[(i64, Status, f32)]| {
         statuses
             .iter()
-            .find(|(_, status, _)| matches!(status, Status::Recovering { .. }))
+            .find(|(_, status, _)| matches!(status, Status::Recovering { stalled: true, .. }))
             .map(|(now, _, speed)| (*now, *speed))
     };
     let (at, speed) = first_recovery(&run(10.0)).expect("it backs up");
