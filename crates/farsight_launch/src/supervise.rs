@@ -152,6 +152,7 @@ async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Durat
     let mut backoff = Backoff::new(node.respawn_delay);
     loop {
         let started = Instant::now();
+        let mut refused = false;
         match spawn(&node) {
             Err(e) => error!(
                 node = name,
@@ -187,10 +188,7 @@ async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Durat
                                      (parameters, arguments or files; its last lines above say which); \
                                      not restarting"
                                 );
-                                return End::Exited {
-                                    name: node.name.clone(),
-                                    shutdown: node.shutdown_on_exit,
-                                };
+                                refused = true;
                             }
                             Ok(status) => log_exit(name, status, node.respawn),
                             Err(e) => error!(node = name, "cannot wait for the process: {e}"),
@@ -210,7 +208,7 @@ async fn supervise(node: NodeSpec, mut stop: watch::Receiver<bool>, grace: Durat
                 }
             }
         }
-        if !node.respawn {
+        if !node.respawn || refused {
             return End::Exited {
                 name: node.name.clone(),
                 shutdown: node.shutdown_on_exit,
