@@ -64,6 +64,10 @@ launch:
     default: "false"
     description: evaluation only — oracle_frontiers publishes each frame's true frontiers in affordance_head's place
 - arg:
+    name: perception
+    default: "true"
+    description: false runs neither radio_features nor salon_costmap — only for the oracle rows that drive on /oracle/costmap and need no features
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -90,6 +94,7 @@ launch:
     pkg: radio_features
     exec: radio_features
     name: radio_features
+    if: $(var perception)
     respawn: "true"
     respawn_delay: 2.0
     param:
@@ -139,6 +144,7 @@ launch:
     pkg: salon_costmap
     exec: salon_costmap
     name: salon_costmap
+    if: $(var perception)
     respawn: "true"
     respawn_delay: 1.0
     param:

@@ -43,6 +43,15 @@ impl Method {
                 "true_costmap:=true".to_owned(),
                 "costmap_topic:=/oracle/costmap".to_owned(),
             ]);
+            // On the true map only a decoder needs the VFM. Without one, oracle_frontiers answers each frame
+            // (for NFE only as the lockstep's clock: its scores are not used), which is cheaper than
+            // radio_features and salon_costmap, whose outputs nobody would read.
+            if self.decoder.is_none() {
+                args.push("perception:=false".to_owned());
+                if !self.true_frontiers {
+                    args.push("true_frontiers:=true".to_owned());
+                }
+            }
         }
         args
     }
