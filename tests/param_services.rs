@@ -1,6 +1,7 @@
 //! `ros2 param get/set` against a real node process: the node serves its typed parameters over the
 //! rcl_interfaces services, applies a valid change (the talker's rate follows), and refuses an invalid or
-//! unknown one with the same message a bad parameter file gets.
+//! unknown one with the same message a bad parameter file gets; a node that reads its parameters only at
+//! start refuses every change.
 
 use farsight_graph_tests::StopOnDrop;
 use std::process::{Command, Stdio};
@@ -193,4 +194,77 @@ async fn get_and_set_parameters_over_dds() {
         fast >= 40,
         "the talker did not speed up: {fast} frames in 2 s at 40 Hz"
     );
+}
+
+/// A node that reads its parameters once at start (mppi_controller) refuses a change over the service with
+/// a reason that says so, and keeps its value: a change acknowledged and then ignored would mislead.
+#[tokio::test(flavor = "multi_thread")]
+async fn a_node_that_reads_parameters_at_start_refuses_a_change() {
+    let domain = farsight_testkit::isolated_dds_domain();
+    let _controller = StopOnDrop(
+        Command::new(farsight_graph_tests::bin("mppi_controller"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let context =
+        Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain)).unwrap();
+    let mut node = context
+        .new_node(
+            NodeName::new("/test", "param_client").unwrap(),
+            NodeOptions::new(),
+        )
+        .unwrap();
+    tokio::spawn(node.spinner().unwrap().spin());
+    let qos = farsight_node::qos::default();
+    let get: Client<GetParametersRequest, GetParametersResponse> = node
+        .create_client(
+            ServiceMapping::Enhanced,
+            &Name::new("/mppi_controller", "get_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .unwrap();
+    let set: Client<SetParametersRequest, SetParametersResponse> = node
+        .create_client(
+            ServiceMapping::Enhanced,
+            &Name::new("/mppi_controller", "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    let speed = || GetParametersRequest {
+        names: vec!["vehicle.max_speed_m_s".into()],
+    };
+    let before = ParameterValue::from(call(&node, &get, speed()).await.values[0].clone());
+    assert!(
+        matches!(before, ParameterValue::Double(v) if v > 1.0),
+        "{before:?}"
+    );
+
+    let answer = call(
+        &node,
+        &set,
+        SetParametersRequest {
+            parameter: vec![
+                Parameter {
+                    name: "vehicle.max_speed_m_s".into(),
+                    value: ParameterValue::Double(1.0),
+                }
+                .into(),
+            ],
+        },
+    )
+    .await;
+    assert!(!answer.results[0].successful);
+    assert_eq!(
+        answer.results[0].reason,
+        "parameter `vehicle.max_speed_m_s` is read when /mppi_controller starts and cannot change while it runs: \
+         relaunch the node with the new value"
+    );
+    let after = ParameterValue::from(call(&node, &get, speed()).await.values[0].clone());
+    assert_eq!(after, before);
 }

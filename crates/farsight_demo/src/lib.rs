@@ -32,6 +32,9 @@ impl Default for TalkerParams {
 }
 
 impl NodeParams for TalkerParams {
+    // The talker reads its parameters again for every message it sends.
+    const APPLIED_LIVE: bool = true;
+
     fn validate(&self) -> Result<(), Invalid> {
         ensure(
             self.rate_hz > 0.0 && self.rate_hz <= 100.0,

@@ -14,6 +14,7 @@ pub mod qos;
 use std::future::Future;
 use std::net::{IpAddr, Ipv4Addr};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -222,8 +223,18 @@ impl<P: NodeParams> Shell<P> {
         }
         let node_fqn = fqn.clone();
         let validator_table = table.clone();
+        // ros2-client validates the declared values once while it makes the node; only later requests can
+        // be changes.
+        let running = Arc::new(AtomicBool::new(false));
+        let node_running = running.clone();
         options = options
             .parameter_validator(Box::new(move |key, value| {
+                if running.load(Ordering::SeqCst) && !P::APPLIED_LIVE {
+                    return Err(format!(
+                        "parameter `{key}` is read when {node_fqn} starts and cannot change while it runs: \
+                         relaunch the node with the new value"
+                    ));
+                }
                 let mut candidate = validator_table.lock().expect("parameter table").clone();
                 candidate
                     .set(&node_fqn, key, value.clone(), params::Source::Service)
@@ -245,6 +256,7 @@ impl<P: NodeParams> Shell<P> {
             reason: format!("{e:?}"),
         })?;
         let mut node = context.new_node(node_name, options).map_err(dds)?;
+        node_running.store(true, Ordering::SeqCst);
         tokio::spawn(node.spinner().map_err(dds)?.spin());
 
         let remaps = args.remaps(&name, &namespace);

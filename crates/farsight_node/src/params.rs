@@ -19,6 +19,11 @@ pub trait NodeParams:
 {
     /// Checks ranges and consistency; an error names the offending key and what is allowed.
     fn validate(&self) -> Result<(), Invalid>;
+
+    /// Whether the running node applies a changed value (it follows `Shell::params`). Most nodes read their
+    /// parameters once at start, and a `set_parameters` request to them is refused: a change that is
+    /// acknowledged and then ignored would mislead whoever sent it.
+    const APPLIED_LIVE: bool = false;
 }
 
 /// The parameters of a node that has none of its own (only `use_sim_time`).

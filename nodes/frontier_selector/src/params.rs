@@ -80,6 +80,9 @@ impl Default for SelectorParams {
 }
 
 impl NodeParams for SelectorParams {
+    // main.rs hands every change to `FrontierSelector::set_params`.
+    const APPLIED_LIVE: bool = true;
+
     fn validate(&self) -> Result<(), Invalid> {
         ensure(
             self.costmap_half_width_m.is_finite() && self.costmap_half_width_m > 0.0,
