@@ -33,6 +33,42 @@ async fn call<Req: Message + 'static, Resp: Message + 'static>(
     .expect("parameter service answers within 20 s")
 }
 
+type GetClient = Client<GetParametersRequest, GetParametersResponse>;
+type SetClient = Client<SetParametersRequest, SetParametersResponse>;
+
+/// A client node with `get_parameters` and `set_parameters` clients of the node `fqn`.
+fn param_clients(domain: u16, fqn: &str) -> (Node, GetClient, SetClient) {
+    let context =
+        Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain)).unwrap();
+    let mut node = context
+        .new_node(
+            NodeName::new("/test", "param_client").unwrap(),
+            NodeOptions::new(),
+        )
+        .unwrap();
+    tokio::spawn(node.spinner().unwrap().spin());
+    let qos = farsight_node::qos::default();
+    let get = node
+        .create_client(
+            ServiceMapping::Enhanced,
+            &Name::new(fqn, "get_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .unwrap();
+    let set = node
+        .create_client(
+            ServiceMapping::Enhanced,
+            &Name::new(fqn, "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    (node, get, set)
+}
+
 /// FeatureMaps received on /demo/features during `window`.
 async fn count_frames(
     subscription: &ros2_client::Subscription<FeatureMap>,
@@ -84,34 +120,7 @@ async fn get_and_set_parameters_over_dds() {
             .unwrap(),
     );
 
-    let context =
-        Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain)).unwrap();
-    let mut node = context
-        .new_node(
-            NodeName::new("/test", "param_client").unwrap(),
-            NodeOptions::new(),
-        )
-        .unwrap();
-    tokio::spawn(node.spinner().unwrap().spin());
-    let qos = farsight_node::qos::default();
-    let get: Client<GetParametersRequest, GetParametersResponse> = node
-        .create_client(
-            ServiceMapping::Enhanced,
-            &Name::new("/demo/talker", "get_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
-            qos.clone(),
-            qos.clone(),
-        )
-        .unwrap();
-    let set: Client<SetParametersRequest, SetParametersResponse> = node
-        .create_client(
-            ServiceMapping::Enhanced,
-            &Name::new("/demo/talker", "set_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
-            qos.clone(),
-            qos,
-        )
-        .unwrap();
+    let (mut node, get, set) = param_clients(domain, "/demo/talker");
     let features_topic = node
         .create_topic(
             &Name::parse("/demo/features").unwrap(),
@@ -208,34 +217,7 @@ async fn a_node_that_reads_parameters_at_start_refuses_a_change() {
             .spawn()
             .unwrap(),
     );
-    let context =
-        Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain)).unwrap();
-    let mut node = context
-        .new_node(
-            NodeName::new("/test", "param_client").unwrap(),
-            NodeOptions::new(),
-        )
-        .unwrap();
-    tokio::spawn(node.spinner().unwrap().spin());
-    let qos = farsight_node::qos::default();
-    let get: Client<GetParametersRequest, GetParametersResponse> = node
-        .create_client(
-            ServiceMapping::Enhanced,
-            &Name::new("/mppi_controller", "get_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
-            qos.clone(),
-            qos.clone(),
-        )
-        .unwrap();
-    let set: Client<SetParametersRequest, SetParametersResponse> = node
-        .create_client(
-            ServiceMapping::Enhanced,
-            &Name::new("/mppi_controller", "set_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
-            qos.clone(),
-            qos,
-        )
-        .unwrap();
+    let (node, get, set) = param_clients(domain, "/mppi_controller");
     let speed = || GetParametersRequest {
         names: vec!["vehicle.max_speed_m_s".into()],
     };
