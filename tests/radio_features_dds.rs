@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use farsight_msgs::{
     FeatureMap,
-    diagnostic_msgs::msg::DiagnosticArray,
+    diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus},
     sensor_msgs::msg::{CameraInfo, Image},
 };
 use farsight_node::{NoParams, RosArgs, Shell, qos};
@@ -48,6 +48,20 @@ fn quarter_size(frame: &(Image, CameraInfo)) -> (Image, CameraInfo) {
         ..image.clone()
     };
     (image, info)
+}
+
+/// radio_features' latency status in a /diagnostics message, if it is there.
+fn latency_status(array: &DiagnosticArray) -> Option<&DiagnosticStatus> {
+    array.status.iter().find(|s| s.name.ends_with(": latency"))
+}
+
+/// The number under `key` in a status.
+fn value(status: &DiagnosticStatus, key: &str) -> Option<f64> {
+    status
+        .values
+        .iter()
+        .find(|v| v.key == key)
+        .map(|v| v.value.parse().unwrap())
 }
 
 /// The next FeatureMap within `wait`, if any.
@@ -163,6 +177,20 @@ async fn orfd_frames_give_one_feature_map_each() {
         );
     }
 
+    // What /diagnostics counts as dropped so far (resends of a frame the model had not taken yet count).
+    let dropped_before = {
+        let mut newest = None;
+        let window = tokio::time::Instant::now() + Duration::from_millis(1500);
+        while let Ok(Ok((array, _))) =
+            tokio::time::timeout_at(window, diagnostics.async_take()).await
+        {
+            newest = latency_status(&array)
+                .and_then(|s| value(s, "dropped_stale"))
+                .or(newest);
+        }
+        newest.expect("no latency status on /diagnostics after the frames")
+    };
+
     // A burst far faster than the model: the newest frame is answered, stale ones are dropped. The burst's
     // frames are quarter-size copies, so that sending one (a debug-built DDS fragments every byte) takes far
     // less than inferring one (the model input is 448×252 whatever the frame's size).
@@ -174,28 +202,28 @@ async fn orfd_frames_give_one_feature_map_each() {
     while let Some(map) = next_map(&maps, Duration::from_secs(5)).await {
         answered.push(map.header.stamp);
     }
+    assert!(
+        answered.len() < frames.len(),
+        "a burst of {} frames was queued, not dropped: {answered:?}",
+        frames.len()
+    );
     if answered.last() != Some(&newest) {
         // Best effort lost the newest frame of the burst; one resend must be answered.
         answer_to(&images, &infos, &maps, frames.last().unwrap()).await;
-    } else {
-        assert!(
-            answered.len() < frames.len(),
-            "a burst of {} frames was queued, not dropped: {answered:?}",
-            frames.len()
-        );
     }
 
-    // The per-frame latency on /diagnostics.
+    // The per-frame latency on /diagnostics, and the burst's stale frames counted there as dropped: frames
+    // that arrived while the model was busy were overwritten, whatever the transport lost.
     let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
     loop {
         let (array, _) = tokio::time::timeout_at(deadline, diagnostics.async_take())
             .await
-            .expect("no latency status on /diagnostics")
+            .expect("no latency status on /diagnostics counting the burst's dropped frames")
             .unwrap();
-        if let Some(status) = array.status.iter().find(|s| s.name.ends_with(": latency"))
-            && let Some(ms) = status.values.iter().find(|v| v.key == "latency_ms")
+        if let Some(status) = latency_status(&array)
+            && let Some(ms) = value(status, "latency_ms")
+            && value(status, "dropped_stale").is_some_and(|n| n > dropped_before)
         {
-            let ms: f64 = ms.value.parse().unwrap();
             assert!(ms > 0.0 && ms < 60_000.0, "{status:?}");
             break;
         }
