@@ -20,6 +20,7 @@ pub mod gp;
 pub mod grid;
 pub mod inputs;
 pub mod kmeans;
+pub mod latest;
 pub mod params;
 pub mod reorder;
 pub mod welch;

@@ -1,7 +1,9 @@
 //! salon_costmap's ROS shell: `/radio/features`, `/lidar/points`, `/imu/data` and `/odom` in;
 //! `/salon/costmap` (CostMap, odom) and `/salon/occupancy` (OccupancyGrid mirror) out at `publish_hz` on a
-//! wall-clock timer (with `lockstep`, once per FeatureMap), stamped with the newest odometry. One task owns the core; inputs reach it through one
-//! channel, so messages are handled in arrival order and the core needs no lock.
+//! wall-clock timer (with `lockstep`, once per FeatureMap), stamped with the newest odometry. One task owns
+//! the core; inputs reach it through one channel, so the core needs no lock. Without lockstep everything
+//! waiting is taken at once and only the newest scan and FeatureMap of it count (`src/latest.rs`); in
+//! lockstep every input counts, in stamp order (`src/reorder.rs`).
 
 use std::time::Duration;
 
@@ -13,6 +15,7 @@ use farsight_msgs::{
 };
 use farsight_node::{Problems, Shell, qos, system_now_ns};
 use futures::StreamExt;
+use salon_costmap::latest;
 use salon_costmap::reorder::StampOrder;
 use salon_costmap::{SalonCostmap, SalonParams, occupancy};
 use tokio::sync::mpsc;
@@ -33,6 +36,15 @@ enum Input {
 }
 
 impl Input {
+    /// What a newer input of the same kind supersedes when a backlog builds: a scan or a FeatureMap.
+    fn superseded_kind(&self) -> Option<u8> {
+        match self {
+            Input::Points(_) => Some(0),
+            Input::Features(_) => Some(1),
+            Input::Imu(_) | Input::Odom(_) => None,
+        }
+    }
+
     /// Stamp and rank within a stamp, for lockstep's order: odometry, IMU, LiDAR (features come last).
     fn order(&self) -> (i64, u8) {
         let (stamp, rank) = match self {
@@ -104,7 +116,7 @@ fn forward<T: farsight_msgs::RosMessage>(
     Ok(())
 }
 
-fn status(node: &str, core: &SalonCostmap, now_ns: i64) -> DiagnosticStatus {
+fn status(node: &str, core: &SalonCostmap, dropped_stale: u64, now_ns: i64) -> DiagnosticStatus {
     let kv = |key: &str, value: String| KeyValue {
         key: key.into(),
         value,
@@ -127,6 +139,13 @@ fn status(node: &str, core: &SalonCostmap, now_ns: i64) -> DiagnosticStatus {
                 core.last_update_ns()
                     .map_or("-".into(), |t| format!("{:.3}", (now_ns - t) as f64 * 1e-9)),
             ),
+            // How old the map's newest LiDAR and features are: a node falling behind its inputs shows here.
+            kv(
+                "evidence_age_s",
+                core.evidence_ns()
+                    .map_or("-".into(), |t| format!("{:.3}", (now_ns - t) as f64 * 1e-9)),
+            ),
+            kv("dropped_stale", dropped_stale.to_string()),
         ],
     }
 }
@@ -158,6 +177,10 @@ fn main() -> std::process::ExitCode {
             );
 
             let mut timer = tokio::time::interval(Duration::from_secs_f64(1.0 / params.publish_hz));
+            // An update slower than the period must not be followed by a burst of catch-up updates.
+            timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+            // Scans and FeatureMaps superseded in a backlog (src/latest.rs), for /diagnostics.
+            let mut dropped_stale = 0u64;
             let mut report = tokio::time::interval(Duration::from_secs(1));
             let mut problems = Problems::default();
             // Lockstep: the newest FeatureMap stamp published for (a re-sent frame is published once).
@@ -189,11 +212,18 @@ fn main() -> std::process::ExitCode {
             loop {
                 tokio::select! {
                     Some(input) = rx.recv() => {
-                        let Input::Features(m) = input else {
-                            if !params.lockstep {
-                                take(&mut core, &mut problems, input);
-                                continue;
+                        if !params.lockstep {
+                            let mut batch = vec![input];
+                            while let Ok(more) = rx.try_recv() {
+                                batch.push(more);
                             }
+                            dropped_stale += latest::keep_newest(&mut batch, Input::superseded_kind) as u64;
+                            for input in batch {
+                                take(&mut core, &mut problems, input);
+                            }
+                            continue;
+                        }
+                        let Input::Features(m) = input else {
                             let (stamp, rank) = input.order();
                             for early in held.push(stamp, rank, input) {
                                 take(&mut core, &mut problems, early);
@@ -201,9 +231,7 @@ fn main() -> std::process::ExitCode {
                             continue;
                         };
                         let stamp = salon_costmap::inputs::stamp_ns(&m.header.stamp);
-                        if !params.lockstep {
-                            problems.outcome(FEATURES, core.on_features(&m));
-                        } else if stamp > published_frame_ns {
+                        if stamp > published_frame_ns {
                             for input in held.through(stamp) {
                                 take(&mut core, &mut problems, input);
                             }
@@ -219,7 +247,7 @@ fn main() -> std::process::ExitCode {
                     _ = report.tick() => {
                         let array = DiagnosticArray {
                             header: Default::default(),
-                            status: vec![status(&node, &core, shell.now_ns())],
+                            status: vec![status(&node, &core, dropped_stale, shell.now_ns())],
                         };
                         if let Err(e) = diagnostics.async_publish(array).await {
                             tracing::debug!("GP diagnostics not published: {e:?}");
