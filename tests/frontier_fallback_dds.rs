@@ -124,10 +124,10 @@ async fn without_heading_scores_the_waypoint_falls_back_to_the_goal_heading_and_
         let t = start.elapsed().as_secs_f64();
         let now = system_now_ns();
         odom.async_publish(odometry(now)).await.unwrap();
-        if n % 20 == 0 {
+        if n.is_multiple_of(20) {
             goals.async_publish(goal(now)).await.unwrap();
         }
-        if n % 2 == 0 && phase(t).is_some() {
+        if n.is_multiple_of(2) && phase(t).is_some() {
             heading_scores.async_publish(scores(now)).await.unwrap();
             if t < 4.0 {
                 stopped_at = t;
