@@ -419,6 +419,24 @@ where
     })
 }
 
+/// Exit code of a node that panicked (Rust's own): the launcher respawns it, as it does not a node that
+/// refused its configuration (2).
+pub const PANIC_EXIT_CODE: i32 = 101;
+
+/// A panic anywhere ends the process. tokio would catch one in a spawned task (an input's reader) and leave
+/// the node alive with that input dead, and a panic while a lock is held poisons it for every other task
+/// (mppi_controller's control loop): exiting lets the launcher respawn the node, and a dead mppi_controller
+/// trips the bridge's command watchdog.
+fn end_process_on_panic(node: &str) {
+    let node = node.to_owned();
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        eprintln!("{node}: panicked; exiting with {PANIC_EXIT_CODE} so that it is restarted");
+        std::process::exit(PANIC_EXIT_CODE);
+    }));
+}
+
 /// As [`run`], for a node that must act before it exits (mppi_controller's last command is a stop): `body`
 /// gets the SIGINT/SIGTERM future and must return soon after it resolves.
 pub fn run_with_shutdown<P, F, Fut>(default_name: &str, body: F) -> ExitCode
@@ -427,6 +445,7 @@ where
     F: FnOnce(Shell<P>, Shutdown) -> Fut,
     Fut: Future<Output = BodyResult>,
 {
+    end_process_on_panic(default_name);
     let outcome = (|| {
         let args = RosArgs::parse(std::env::args())?;
         init_logging(args.log_level(&args.node_name(default_name)));
