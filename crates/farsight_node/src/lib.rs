@@ -432,9 +432,23 @@ fn end_process_on_panic(node: &str) {
     let report = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         report(info);
+        if let Some(last_words) = LAST_WORDS.get() {
+            last_words();
+        }
         eprintln!("{node}: panicked; exiting with {PANIC_EXIT_CODE} so that it is restarted");
         std::process::exit(PANIC_EXIT_CODE);
     }));
+}
+
+static LAST_WORDS: std::sync::OnceLock<Box<dyn Fn() + Send + Sync>> = std::sync::OnceLock::new();
+
+/// What the node still does when it panics, before the process ends (mppi_controller commands a stop). Set
+/// once; it runs on the panicking thread while other threads may hold locks, so it must take none that
+/// the node's tasks hold.
+pub fn on_panic(last_words: impl Fn() + Send + Sync + 'static) {
+    if LAST_WORDS.set(Box::new(last_words)).is_err() {
+        tracing::warn!("on_panic called twice: the first last words stay");
+    }
 }
 
 /// As [`run`], for a node that must act before it exits (mppi_controller's last command is a stop): `body`

@@ -2,6 +2,7 @@
 //! `control_hz` (wall-clock timer, stamped with ROS time) — or, with `lockstep`, once per camera frame,
 //! stamped with it — and `/mppi/path` out; the controller's state on `/diagnostics` once a second.
 
+use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -75,6 +76,23 @@ fn main() -> std::process::ExitCode {
             let costmap = shell.subscription::<CostMap>(COSTMAP, qos::sensor_data())?;
             let waypoint = shell.subscription::<PoseStamped>(WAYPOINT, qos::commands())?;
             let cmd = shell.publisher::<AckermannDriveStamped>(CMD, qos::commands())?;
+            // A panic must not leave the vehicle to the bridge's watchdog alone either: the last words are
+            // a stop, on a writer of their own (the main one may be mid-send), stamped with the newest ROS
+            // time the loop saw, built without the controller's lock (the panic may hold it).
+            let last_words = shell.publisher::<AckermannDriveStamped>(CMD, qos::commands())?;
+            let stop = Controller::new(&params).final_stop(0).command;
+            let latest_now = Arc::new(AtomicI64::new(0));
+            let seen_now = latest_now.clone();
+            farsight_node::on_panic(move || {
+                let mut stop = stop.clone();
+                let ns = seen_now.load(Ordering::SeqCst);
+                stop.header.stamp.sec = ns.div_euclid(1_000_000_000) as i32;
+                stop.header.stamp.nanosec = ns.rem_euclid(1_000_000_000) as u32;
+                if last_words.publish(stop).is_ok() {
+                    // The DDS writer sends from its own thread.
+                    std::thread::sleep(Duration::from_millis(200));
+                }
+            });
             let path = shell.publisher::<Path>(PATH, qos::default())?;
             let status_out = shell.publisher::<DiagnosticArray>("/diagnostics", qos::default())?;
             let [
@@ -160,6 +178,7 @@ fn main() -> std::process::ExitCode {
                     }
                 }
                 let (now, wall) = (shell.now_ns(), system_now_ns());
+                latest_now.store(now, Ordering::SeqCst);
                 let (out, status) = tokio::task::block_in_place(|| {
                     let mut c = controller.lock().expect("controller");
                     let out = if params.lockstep {
