@@ -21,6 +21,11 @@ use mcap::{McapError, Summary};
 use crate::metadata::{self, MetadataFile};
 use crate::{BagError, BagMessage, Topic, TopicCount, qos};
 
+/// The longest record (and decompressed chunk) read: a length past it is damage, refused before anything
+/// is allocated for it (the mcap readers would allocate whatever a length says). The largest messages a
+/// bag holds, camera frames, scans and FeatureMaps, are tens of MiB at most.
+const RECORD_LIMIT: usize = 256 << 20;
+
 /// An opened bag: its files and topics. Iterate with [`messages`](Self::messages).
 #[derive(Debug)]
 pub struct BagReader {
@@ -342,7 +347,8 @@ impl McapFile {
         let file = File::open(&self.path).map_err(BagError::io(&self.path))?;
         let kind = match &self.summary {
             Some(summary) => {
-                let mut options = IndexedReaderOptions::new();
+                let mut options =
+                    IndexedReaderOptions::new().with_record_length_limit(RECORD_LIMIT);
                 if let Some(topics) = &filter {
                     options = options.include_topics(topics.iter().cloned());
                 }
@@ -371,7 +377,9 @@ impl McapFile {
             }
             None => Kind::Linear {
                 reader: LinearReader::new_with_options(
-                    LinearReaderOptions::default().with_validate_chunk_crcs(true),
+                    LinearReaderOptions::default()
+                        .with_validate_chunk_crcs(true)
+                        .with_record_length_limit(RECORD_LIMIT),
                 ),
                 file: BufReader::with_capacity(1 << 20, file),
                 schemas: HashMap::new(),
@@ -433,7 +441,9 @@ fn topics_from_summary(path: &Path, summary: &Summary) -> Result<Vec<TopicCount>
 
 /// The first record of an MCAP file, which the specification requires to be its Header.
 fn read_header(path: &Path, file: &mut File, size: u64) -> Result<Header, BagError> {
-    let mut reader = LinearReader::new();
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default().with_record_length_limit(RECORD_LIMIT),
+    );
     let mut offset = 0;
     let error = |offset, source| BagError::Mcap {
         path: path.to_path_buf(),
@@ -477,8 +487,11 @@ fn check_profile(path: &Path, header: &Header) -> Result<(), BagError> {
 }
 
 fn read_summary(file: &mut File, size: u64) -> Option<Summary> {
-    let mut reader =
-        SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(size));
+    let mut reader = SummaryReader::new_with_options(
+        SummaryReaderOptions::default()
+            .with_file_size(size)
+            .with_record_length_limit(RECORD_LIMIT),
+    );
     while let Some(event) = reader.next_event() {
         match event.ok()? {
             SummaryReadEvent::ReadRequest(n) => {

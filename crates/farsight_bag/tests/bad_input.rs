@@ -253,36 +253,90 @@ fn unknown_channel_and_schema_ids_are_named() {
     );
 }
 
+/// Sets the sizes of the first chunk index to what `sizes` makes of (compressed, uncompressed), and the
+/// summary CRC to 0 ("not computed"), so that the summary is still read and the index used.
+fn patch_chunk_index(path: &Path, sizes: impl Fn(u64, u64) -> (u64, u64)) {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let index = &summary.chunk_indexes[0];
+    // ChunkIndex: ..., compression (u32 length, name), compressed_size (u64), uncompressed_size (u64).
+    let record = |(compressed, uncompressed): (u64, u64)| {
+        let mut bytes = (index.compression.len() as u32).to_le_bytes().to_vec();
+        bytes.extend(index.compression.as_bytes());
+        bytes.extend(compressed.to_le_bytes());
+        bytes.extend(uncompressed.to_le_bytes());
+        bytes
+    };
+    let was = (index.compressed_size, index.uncompressed_size);
+    patch(path, &record(was), &record(sizes(was.0, was.1)));
+    let mut bytes = std::fs::read(path).unwrap();
+    let n = bytes.len();
+    bytes[n - 12..n - 8].copy_from_slice(&[0; 4]);
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Reading `path` gives no message, then an error naming `file` and saying `what`.
+fn nothing_read_then(path: &Path, file: &str, what: &str) {
+    let (read, errors) = read_until_error(path);
+    assert!(read.is_empty());
+    let text = errors[0].to_string();
+    assert!(text.contains(file) && text.contains(what), "{text}");
+}
+
 /// A chunk index whose chunk runs past the end of the file is an error naming it, before anything is
-/// allocated for it (the reader resized its buffer to whatever the index said: here 1 TiB).
+/// allocated for it (the reader resized its buffer to whatever the index said: here 1 MiB, in a file of a
+/// few hundred bytes; lengths past any message's are refused before, see below).
 #[test]
 fn a_chunk_index_past_the_end_of_the_file_is_named() {
     let tmp = tempfile::tempdir().unwrap();
     let path = raw_mcap(&tmp.path().join("i.mcap"), "ros2", "cdr", true);
-    let bytes = std::fs::read(&path).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let index = &summary.chunk_indexes[0];
-    assert_eq!(index.compression, "");
-    // ChunkIndex: ..., compression (u32 length, here 0), compressed_size (u64), uncompressed_size (u64).
-    let mut before = 0u32.to_le_bytes().to_vec();
-    before.extend(index.compressed_size.to_le_bytes());
-    before.extend(index.uncompressed_size.to_le_bytes());
-    let mut after = 0u32.to_le_bytes().to_vec();
-    after.extend((1u64 << 40).to_le_bytes());
-    after.extend(index.uncompressed_size.to_le_bytes());
-    patch(&path, &before, &after);
-    // The footer's summary CRC (the last 4 bytes before the 8-byte magic) set to 0, "not computed", so
-    // that the summary is still read and the index used.
+    patch_chunk_index(&path, |_, uncompressed| (1 << 20, uncompressed));
+    nothing_read_then(&path, "i.mcap", "past the end of the file");
+}
+
+/// Offsets of the records of an MCAP file (after the 8-byte magic): opcode (u8), length (u64), content.
+fn records(bytes: &[u8]) -> Vec<(u8, usize)> {
+    let mut at = 8;
+    let mut found = Vec::new();
+    while at + 9 <= bytes.len() - 8 {
+        found.push((bytes[at], at));
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap());
+        at += 9 + len as usize;
+    }
+    found
+}
+
+/// A record length from a damaged file is refused before the reader allocates for it. Found by
+/// farsight_fuzz: a summary record whose length became 8.7e18 made the linear read (the summary being
+/// unusable) resize its buffer to it, and the process aborted instead of reporting the file.
+#[test]
+fn a_record_longer_than_any_message_is_an_error_not_an_allocation() {
+    let tmp = tempfile::tempdir().unwrap();
+    imu_bag(&tmp.path().join("bag"), 50);
+    let path = tmp.path().join("bag/bag_0.mcap");
     let mut bytes = std::fs::read(&path).unwrap();
-    let n = bytes.len();
-    bytes[n - 12..n - 8].copy_from_slice(&[0; 4]);
+    let found = records(&bytes);
+    let data_end = found.iter().position(|(op, _)| *op == 0x0f).unwrap();
+    let (_, summary_record) = found[data_end + 1];
+    bytes[summary_record + 1..summary_record + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
     std::fs::write(&path, bytes).unwrap();
 
     let (read, errors) = read_until_error(&path);
-    assert!(read.is_empty());
+    assert_eq!(read.len(), 50, "every message before the damage");
     let text = errors[0].to_string();
     assert!(
-        text.contains("i.mcap") && text.contains("past the end of the file"),
+        text.contains("bag_0.mcap") && text.contains("exceeds limit"),
         "{text}"
     );
+}
+
+/// The same for a chunk index promising a 1 TiB chunk once decompressed: the zstd reader would have
+/// resized its output to that.
+#[test]
+fn a_chunk_index_with_a_huge_uncompressed_size_is_an_error_not_an_allocation() {
+    let tmp = tempfile::tempdir().unwrap();
+    imu_bag(&tmp.path().join("bag"), 50);
+    let path = tmp.path().join("bag/bag_0.mcap");
+    patch_chunk_index(&path, |compressed, _| (compressed, 1 << 40));
+    nothing_read_then(&path, "bag_0.mcap", "exceeds limit");
 }

@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod ablation;
 mod closed_loop;
 mod dataset;
+mod fuzz;
 mod latency;
 
 #[derive(Parser)]
@@ -90,6 +91,16 @@ enum Task {
         /// Wall-clock limit of one drive [s].
         #[arg(long, default_value_t = 900)]
         limit_s: u64,
+    },
+    /// Fuzz every node's input handling and the bag reader (crates/farsight_fuzz, release): each target
+    /// `--inputs` inputs from `--seed`, then a table of what each handler made of them; a panicking input is
+    /// saved under target/fuzz-findings/ with what replays it. Arguments go to farsight_fuzz.
+    #[command(disable_help_flag = true)]
+    Fuzz {
+        /// farsight_fuzz's arguments: `--inputs N` (10⁶), `--seed N` (1), `--target NAME` (repeatable),
+        /// `--list`, `--help`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
     },
     /// Score variants of a training world's prior against its truth (lethal classifier off, twice the
     /// drives, half-size VFM patches): DATA/eval/prior_ablation.md and the README's table.
@@ -486,6 +497,7 @@ fn main() -> Result<()> {
             };
             closed_loop::closed_loop(&root().join(out), &bin.join("farsight"), &ort, &plan)
         }
+        Task::Fuzz { args } => fuzz::fuzz(&setup()?, &args),
         Task::PriorAblation { out } => {
             let ort = setup()?;
             let farsight = build_farsight()?;

@@ -235,6 +235,15 @@ impl OracleFrontiers {
     /// Odometry, kept for the frames' poses.
     pub fn on_odometry(&mut self, odom: &Odometry) -> Result<(), OracleError> {
         let sample = self.checked(odom)?;
+        // Older than all that is kept: the clock jumped back (a simulator started again, a bag played
+        // again), and the other run's poses, newer than this one, would have it dropped at once.
+        if self
+            .odometry
+            .back()
+            .is_some_and(|newest| sample.stamp_ns < newest.stamp_ns - HISTORY_NS)
+        {
+            self.odometry.clear();
+        }
         let at = self
             .odometry
             .partition_point(|s| s.stamp_ns <= sample.stamp_ns);

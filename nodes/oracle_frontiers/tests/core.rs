@@ -318,3 +318,27 @@ fn bad_input_is_refused_with_what_is_wrong() {
     );
     assert!(e.contains("no_such_course.yaml"), "{e}");
 }
+
+/// A clock that jumps back (a simulator started again, a bag played again) starts the odometry over, so
+/// the new run's frames get their poses at once. Found by farsight_fuzz replaying its drive in a loop: the
+/// poses kept from before the jump, newer than every new one, had each new pose dropped on arrival (older
+/// than the newest by more than the 2 s kept), so no frame was answered until the clock caught up, and every
+/// loop added two seconds of poses that were never dropped.
+#[test]
+fn a_clock_that_jumps_back_starts_the_odometry_over() {
+    let truth = TrueMap::new(&corridor_world(), 0.44);
+    let mut core = core(truth.clone());
+    let (x, y) = (3.0 * (YAW + CORRIDOR).cos(), 3.0 * (YAW + CORRIDOR).sin());
+    for ms in (0..=10_000).step_by(20) {
+        core.on_odometry(&odometry(ms, x, y, YAW)).unwrap();
+    }
+    core.on_odometry(&odometry(980, x, y, YAW)).unwrap();
+    core.on_odometry(&odometry(1000, x, y, YAW)).unwrap();
+    core.on_image(&image(990)).unwrap();
+    let out = core.answer().unwrap().unwrap();
+    assert_eq!(out.header.stamp, stamp(990));
+    assert!(same(
+        &out.scores,
+        &eval_true_frontiers(&truth, x, y, YAW).unwrap()
+    ));
+}
