@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::Args;
 use farsight_courses::render::{TRACKS, episode_figure};
-use farsight_courses::{Course, EpisodeReport, ProtocolParams, Referee};
+use farsight_courses::{Course, EpisodeReport, Outcome, ProtocolParams, Referee};
 use farsight_eval::closed_loop::{Drive, table_iii};
 use farsight_world::truth::true_cost;
 
@@ -20,7 +20,7 @@ pub struct ClosedLoopTableCommand {
     /// The methods, in the table's column order (folder names under --drives)
     #[arg(long = "method", required = true)]
     methods: Vec<String>,
-    /// The course files driven, for the overlay pictures
+    /// The course files of the table (drives on other courses are left out), also for the overlays
     #[arg(long = "course", required = true)]
     courses: Vec<PathBuf>,
     /// tables.md, results.json and overlay_<course>.png go here
@@ -28,8 +28,13 @@ pub struct ClosedLoopTableCommand {
     out: PathBuf,
 }
 
-/// Every report under `drives/<method>/seed_<n>/`.
-fn read_drives(drives: &Path, methods: &[String]) -> anyhow::Result<Vec<Drive>> {
+/// Every finished episode under `drives/<method>/seed_<n>/` on one of `courses`. An unfinished one (a drive
+/// cut short, which `cargo xtask closed-loop` drives again) is left out and named.
+fn read_drives(
+    drives: &Path,
+    methods: &[String],
+    courses: &[String],
+) -> anyhow::Result<Vec<Drive>> {
     let mut out = Vec::new();
     for method in methods {
         let dir = drives.join(method);
@@ -53,6 +58,13 @@ fn read_drives(drives: &Path, methods: &[String]) -> anyhow::Result<Vec<Drive>> 
                 let text = std::fs::read_to_string(&file)?;
                 let report = EpisodeReport::from_json(&text)
                     .with_context(|| format!("{}: not an episode report", file.display()))?;
+                if !courses.contains(&report.course) {
+                    continue;
+                }
+                if report.outcome == Outcome::Unfinished {
+                    eprintln!("{}: unfinished, left out", file.display());
+                    continue;
+                }
                 out.push(Drive {
                     method: method.clone(),
                     seed,
@@ -69,7 +81,13 @@ fn read_drives(drives: &Path, methods: &[String]) -> anyhow::Result<Vec<Drive>> 
 
 impl ClosedLoopTableCommand {
     pub fn run(self) -> anyhow::Result<()> {
-        let drives = read_drives(&self.drives, &self.methods)?;
+        let courses = self
+            .courses
+            .iter()
+            .map(|file| Course::load(file))
+            .collect::<Result<Vec<_>, _>>()?;
+        let names: Vec<String> = courses.iter().map(|c| c.name.clone()).collect();
+        let drives = read_drives(&self.drives, &self.methods, &names)?;
         let methods: Vec<&str> = self.methods.iter().map(String::as_str).collect();
         let table = table_iii(&methods, &drives)?;
         std::fs::create_dir_all(&self.out)?;
@@ -91,8 +109,7 @@ impl ClosedLoopTableCommand {
             self.out.join("results.json"),
             serde_json::to_string_pretty(&table.results)?,
         )?;
-        for file in &self.courses {
-            let course = Course::load(file)?;
+        for course in &courses {
             let first_seed = drives
                 .iter()
                 .filter(|d| d.report.course == course.name)
@@ -120,12 +137,61 @@ impl ClosedLoopTableCommand {
             }
             let world = course.world()?;
             let cost = true_cost(&world, course.lethal_slope_rad());
-            let referee = Referee::new(&course, &cost, ProtocolParams::default())?;
+            let referee = Referee::new(course, &cost, ProtocolParams::default())?;
             let path = self.out.join(format!("overlay_{}.png", course.name));
             episode_figure(&world, &cost, &referee, &reports, 0.5).save(&path)?;
         }
         print!("{markdown}");
         eprintln!("tables, results.json and overlays → {}", self.out.display());
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use farsight_courses::Pose2;
+
+    fn write(dir: &Path, course: &str, outcome: Outcome) {
+        let start = Pose2 {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        let report = EpisodeReport {
+            course: course.into(),
+            driver: "viking_sim".into(),
+            outcome,
+            time_s: 10.0,
+            interventions: Vec::new(),
+            distance_m: 1.0,
+            legs: Vec::new(),
+            optimal_length_m: 1.0,
+            optimal_mean_cost: 0.1,
+            optimal_path: Vec::new(),
+            start,
+            goal: [0.0, 0.0],
+            costmap_agreement: Vec::new(),
+            answer_latency: None,
+        };
+        let seed = dir.join("Ours").join("seed_1");
+        std::fs::create_dir_all(&seed).unwrap();
+        std::fs::write(seed.join(format!("{course}.json")), report.to_json()).unwrap();
+    }
+
+    #[test]
+    fn unfinished_drives_and_courses_not_asked_for_are_left_out() {
+        let dir = tempfile::tempdir().unwrap();
+        write(dir.path(), "course_1", Outcome::Goal);
+        write(dir.path(), "course_2", Outcome::Unfinished);
+        write(dir.path(), "course_3", Outcome::TimeLimit);
+        let drives = read_drives(
+            dir.path(),
+            &["Ours".into()],
+            &["course_1".into(), "course_2".into()],
+        )
+        .unwrap();
+        let courses: Vec<&str> = drives.iter().map(|d| d.report.course.as_str()).collect();
+        assert_eq!(courses, ["course_1"]);
     }
 }
