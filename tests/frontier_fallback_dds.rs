@@ -8,13 +8,11 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use farsight_graph_tests::{StopOnDrop, bin};
+use farsight_graph_tests::{StopOnDrop, bin, header_at, odometry_at_rest};
 use farsight_msgs::HeadingScores;
-use farsight_msgs::builtin_interfaces::msg::Time;
 use farsight_msgs::diagnostic_msgs::msg::DiagnosticArray;
 use farsight_msgs::geometry_msgs::msg::PoseStamped;
 use farsight_msgs::nav_msgs::msg::Odometry;
-use farsight_msgs::std_msgs::msg::Header;
 use farsight_node::{NoParams, RosArgs, Shell, qos, system_now_ns};
 use farsight_testkit::repo_root;
 
@@ -22,33 +20,13 @@ use farsight_testkit::repo_root;
 const FRONTIER_RAD: f32 = 0.6;
 const BINS: usize = 128;
 
-fn header(frame: &str, ns: i64) -> Header {
-    Header {
-        stamp: Time {
-            sec: ns.div_euclid(1_000_000_000) as i32,
-            nanosec: ns.rem_euclid(1_000_000_000) as u32,
-        },
-        frame_id: frame.into(),
-    }
-}
-
-fn odometry(ns: i64) -> Odometry {
-    let mut odom = Odometry {
-        header: header("odom", ns),
-        child_frame_id: "base_link".into(),
-        ..Default::default()
-    };
-    odom.pose.pose.orientation.w = 1.0;
-    odom
-}
-
 /// One bin lit, at `FRONTIER_RAD`, over [−π/2, π/2).
 fn scores(ns: i64) -> HeadingScores {
     let increment = std::f32::consts::PI / BINS as f32;
     let angle_min = -std::f32::consts::FRAC_PI_2 + 0.5 * increment;
     let lit = ((FRONTIER_RAD - angle_min) / increment).round() as usize;
     HeadingScores {
-        header: header("base_link", ns),
+        header: header_at("base_link", ns),
         angle_min,
         angle_increment: increment,
         scores: (0..BINS)
@@ -59,7 +37,7 @@ fn scores(ns: i64) -> HeadingScores {
 
 fn goal(ns: i64) -> PoseStamped {
     let mut goal = PoseStamped {
-        header: header("odom", ns),
+        header: header_at("odom", ns),
         ..Default::default()
     };
     goal.pose.position.x = 100.0;
@@ -108,11 +86,7 @@ async fn without_heading_scores_the_waypoint_falls_back_to_the_goal_heading_and_
 
     // Scores for 4 s, none for 4 s, scores again for 3 s; odometry at 20 Hz and the goal every second.
     let start = Instant::now();
-    let phase = |t: f64| match t {
-        t if t < 4.0 => Some(Heading::Frontier),
-        t if t < 8.0 => None,
-        _ => Some(Heading::Frontier),
-    };
+    let scores_on = |t: f64| !(4.0..8.0).contains(&t);
     let mut tick = tokio::time::interval(Duration::from_millis(50));
     let mut seen: Vec<(f64, Heading)> = Vec::new();
     let mut warned_stale = false;
@@ -123,11 +97,11 @@ async fn without_heading_scores_the_waypoint_falls_back_to_the_goal_heading_and_
         tick.tick().await;
         let t = start.elapsed().as_secs_f64();
         let now = system_now_ns();
-        odom.async_publish(odometry(now)).await.unwrap();
+        odom.async_publish(odometry_at_rest(now)).await.unwrap();
         if n.is_multiple_of(20) {
             goals.async_publish(goal(now)).await.unwrap();
         }
-        if n.is_multiple_of(2) && phase(t).is_some() {
+        if n.is_multiple_of(2) && scores_on(t) {
             heading_scores.async_publish(scores(now)).await.unwrap();
             if t < 4.0 {
                 stopped_at = t;

@@ -191,6 +191,25 @@ pub fn header(frame: &str, sec: i32) -> std_msgs::msg::Header {
     }
 }
 
+/// A header in `frame` stamped `ns` of ROS time.
+pub fn header_at(frame: &str, ns: i64) -> Header {
+    Header {
+        stamp: farsight_msgs::time_of_ns(ns),
+        frame_id: frame.to_owned(),
+    }
+}
+
+/// The vehicle at rest at the origin of odom, at `ns`.
+pub fn odometry_at_rest(ns: i64) -> nav_msgs::msg::Odometry {
+    let mut odom = nav_msgs::msg::Odometry {
+        header: header_at("odom", ns),
+        child_frame_id: "base_link".into(),
+        ..Default::default()
+    };
+    odom.pose.pose.orientation.w = 1.0;
+    odom
+}
+
 pub fn camera_info() -> sensor_msgs::msg::CameraInfo {
     sensor_msgs::msg::CameraInfo {
         header: header("cam", 7),

@@ -6,13 +6,11 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use farsight_graph_tests::{StopOnDrop, bin, feature_map};
+use farsight_graph_tests::{StopOnDrop, bin, feature_map, header_at, odometry_at_rest};
 use farsight_msgs::FeatureMap;
-use farsight_msgs::builtin_interfaces::msg::Time;
 use farsight_msgs::diagnostic_msgs::msg::DiagnosticArray;
 use farsight_msgs::nav_msgs::msg::Odometry;
 use farsight_msgs::sensor_msgs::msg::PointCloud2;
-use farsight_msgs::std_msgs::msg::Header;
 use farsight_node::{NoParams, RosArgs, Shell, qos, system_now_ns};
 use farsight_sensors::{HitKind, LidarPoint, point_cloud2};
 use farsight_testkit::repo_root;
@@ -20,31 +18,6 @@ use farsight_testkit::repo_root;
 /// Scans in the burst, and points per scan.
 const BURST: usize = 400;
 const POINTS: usize = 1_000;
-
-fn stamp(ns: i64) -> Time {
-    Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
-}
-
-fn header(frame: &str, ns: i64) -> Header {
-    Header {
-        stamp: stamp(ns),
-        frame_id: frame.into(),
-    }
-}
-
-/// The vehicle at rest at the origin.
-fn odometry(ns: i64) -> Odometry {
-    let mut odom = Odometry {
-        header: header("odom", ns),
-        child_frame_id: "base_link".into(),
-        ..Default::default()
-    };
-    odom.pose.pose.orientation.w = 1.0;
-    odom
-}
 
 /// Flat ground 2–12 m ahead, `POINTS` returns.
 fn scan(ns: i64) -> PointCloud2 {
@@ -58,12 +31,12 @@ fn scan(ns: i64) -> PointCloud2 {
             kind: HitKind::Ground,
         })
         .collect();
-    point_cloud2(&points, header("lidar_link", ns))
+    point_cloud2(&points, header_at("lidar_link", ns))
 }
 
 fn features(ns: i64) -> FeatureMap {
     let mut map = feature_map(8, 4, 6);
-    map.header = header("camera_optical", ns);
+    map.header = header_at("camera_optical", ns);
     map
 }
 
@@ -104,7 +77,7 @@ async fn after_a_burst_of_scans_the_map_carries_the_newest_scan_at_once() {
 
     // Two seconds of a steady 10 Hz (odometry at 50 Hz), then the burst with odometry between its scans,
     // then odometry and features only.
-    let send_odom = async |now| odom.async_publish(odometry(now)).await.unwrap();
+    let send_odom = async |now| odom.async_publish(odometry_at_rest(now)).await.unwrap();
     let start = Instant::now();
     while start.elapsed() < Duration::from_secs(2) {
         for _ in 0..5 {

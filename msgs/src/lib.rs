@@ -25,6 +25,15 @@ pub fn yaw_of(q: &geometry_msgs::msg::Quaternion) -> f64 {
     (2.0 * (q.w * q.z + q.x * q.y)).atan2(q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
 }
 
+/// ROS time in nanoseconds as a message stamp (seconds rounded down, so a negative time keeps
+/// `nanosec` in 0..10⁹).
+pub fn time_of_ns(ns: i64) -> builtin_interfaces::msg::Time {
+    builtin_interfaces::msg::Time {
+        sec: ns.div_euclid(1_000_000_000) as i32,
+        nanosec: ns.rem_euclid(1_000_000_000) as u32,
+    }
+}
+
 /// A message type that farsight puts on the wire or in a bag: its ROS name and its `.msg` definition.
 pub trait RosMessage:
     ros2_client::Message + Clone + std::fmt::Debug + Send + Sync + 'static

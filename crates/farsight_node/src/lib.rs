@@ -324,10 +324,7 @@ impl<P: NodeParams> Shell<P> {
     pub fn header(&self, frame_id: &str) -> Header {
         let ns = self.now_ns();
         Header {
-            stamp: farsight_msgs::builtin_interfaces::msg::Time {
-                sec: ns.div_euclid(1_000_000_000) as i32,
-                nanosec: ns.rem_euclid(1_000_000_000) as u32,
-            },
+            stamp: farsight_msgs::time_of_ns(ns),
             frame_id: frame_id.to_owned(),
         }
     }
@@ -343,10 +340,7 @@ impl<P: NodeParams> Shell<P> {
                 let now = system_now_ns();
                 let status = diagnostics.lock().expect("diagnostics").statuses(now);
                 let header = Header {
-                    stamp: farsight_msgs::builtin_interfaces::msg::Time {
-                        sec: now.div_euclid(1_000_000_000) as i32,
-                        nanosec: now.rem_euclid(1_000_000_000) as u32,
-                    },
+                    stamp: farsight_msgs::time_of_ns(now),
                     frame_id: String::new(),
                 };
                 if let Err(e) = publisher

@@ -15,12 +15,12 @@ pub mod params;
 pub mod values;
 
 use farsight_msgs::HeadingScores;
-use farsight_msgs::builtin_interfaces::msg::Time;
 use farsight_msgs::diagnostic_msgs::msg::{DiagnosticStatus, KeyValue};
 use farsight_msgs::geometry_msgs::msg::{Point, Pose, PoseStamped};
 use farsight_msgs::nav_msgs::msg::Odometry;
 use farsight_msgs::sensor_msgs::msg::NavSatFix;
 use farsight_msgs::std_msgs::msg::Header;
+use farsight_msgs::time_of_ns;
 use farsight_vehicle::geodesy::{EnuFrame, Geodetic};
 
 pub use geometry::{Pose2, wrap};
@@ -126,13 +126,6 @@ fn enu_frame(o: &EnuOrigin) -> EnuFrame {
         longitude_deg: o.longitude_deg,
         altitude_m: o.altitude_m,
     })
-}
-
-fn time(ns: i64) -> Time {
-    Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
 }
 
 impl FrontierSelector {
@@ -287,7 +280,7 @@ impl FrontierSelector {
             let [x, y] = vehicle.pose.ahead(heading, p.horizon_m);
             [x, y, vehicle.z]
         };
-        let stamp = time(stamp_ns);
+        let stamp = time_of_ns(stamp_ns);
         let values = HeadingScores {
             header: Header {
                 stamp: stamp.clone(),

@@ -7,11 +7,11 @@
 use farsight_msgs::{
     CostMap,
     ackermann_msgs::msg::{AckermannDrive, AckermannDriveStamped},
-    builtin_interfaces::msg::Time,
     diagnostic_msgs::msg::{DiagnosticStatus, KeyValue},
     geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion},
     nav_msgs::msg::{Odometry, Path},
     std_msgs::msg::Header,
+    time_of_ns,
 };
 
 use crate::critics::Scene;
@@ -153,11 +153,33 @@ fn ns_to_s(ns: i64) -> f64 {
     ns as f64 * 1e-9
 }
 
-fn time(ns: i64) -> Time {
-    Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
+/// The command for `speed` and `steering` at `now_ns`, in `base_frame`.
+fn command_message(
+    params: &MppiParams,
+    now_ns: i64,
+    speed: f32,
+    steering: f32,
+) -> AckermannDriveStamped {
+    AckermannDriveStamped {
+        header: Header {
+            stamp: time_of_ns(now_ns),
+            frame_id: params.base_frame.clone(),
+        },
+        drive: AckermannDrive {
+            steering_angle: steering,
+            // The rates the model plans with.
+            steering_angle_velocity: params.vehicle.max_steering_rate_rad_s as f32,
+            speed,
+            acceleration: 0.0,
+            jerk: 0.0,
+        },
     }
+}
+
+/// A stop with the wheels straight, built without a controller: what a panicking mppi_controller sends,
+/// when its controller's lock may be held.
+pub fn stop_command(params: &MppiParams, now_ns: i64) -> AckermannDriveStamped {
+    command_message(params, now_ns, 0.0, 0.0)
 }
 
 impl Controller {
@@ -436,7 +458,7 @@ impl Controller {
             }
             poses.push(PoseStamped {
                 header: Header {
-                    stamp: time(now_ns + (t as i64 + 1) * dt_ns),
+                    stamp: time_of_ns(now_ns + (t as i64 + 1) * dt_ns),
                     frame_id: frame.clone(),
                 },
                 pose: Pose {
@@ -452,7 +474,7 @@ impl Controller {
         }
         Some(Path {
             header: Header {
-                stamp: time(now_ns),
+                stamp: time_of_ns(now_ns),
                 frame_id: frame.clone(),
             },
             poses,
@@ -463,20 +485,7 @@ impl Controller {
         self.last_speed = speed;
         self.last_steering = steering;
         Output {
-            command: AckermannDriveStamped {
-                header: Header {
-                    stamp: time(now_ns),
-                    frame_id: self.params.base_frame.clone(),
-                },
-                drive: AckermannDrive {
-                    steering_angle: steering,
-                    // The rates the model plans with.
-                    steering_angle_velocity: self.params.vehicle.max_steering_rate_rad_s as f32,
-                    speed,
-                    acceleration: 0.0,
-                    jerk: 0.0,
-                },
-            },
+            command: command_message(&self.params, now_ns, speed, steering),
             path: None,
         }
     }

@@ -17,6 +17,6 @@ pub mod mppi;
 pub mod noise;
 pub mod params;
 
-pub use controller::{Controller, Input, Output, Status, StopReason};
+pub use controller::{Controller, Input, Output, Status, StopReason, stop_command};
 pub use inputs::InputError;
 pub use params::{MppiParams, RecoveryParams};

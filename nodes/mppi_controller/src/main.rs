@@ -15,7 +15,9 @@ use farsight_msgs::{
 };
 use farsight_node::{Shell, qos, system_now_ns};
 use futures::StreamExt;
-use mppi_controller::{Controller, Input, InputError, MppiParams, Status, StopReason};
+use mppi_controller::{
+    Controller, Input, InputError, MppiParams, Status, StopReason, stop_command,
+};
 use ros2_client::Subscription;
 use tokio::sync::Notify;
 
@@ -80,14 +82,10 @@ fn main() -> std::process::ExitCode {
             // a stop, on a writer of their own (the main one may be mid-send), stamped with the newest ROS
             // time the loop saw, built without the controller's lock (the panic may hold it).
             let last_words = shell.publisher::<AckermannDriveStamped>(CMD, qos::commands())?;
-            let stop = Controller::new(&params).final_stop(0).command;
             let latest_now = Arc::new(AtomicI64::new(0));
-            let seen_now = latest_now.clone();
+            let (seen_now, stop_params) = (latest_now.clone(), params.clone());
             farsight_node::on_panic(move || {
-                let mut stop = stop.clone();
-                let ns = seen_now.load(Ordering::SeqCst);
-                stop.header.stamp.sec = ns.div_euclid(1_000_000_000) as i32;
-                stop.header.stamp.nanosec = ns.rem_euclid(1_000_000_000) as u32;
+                let stop = stop_command(&stop_params, seen_now.load(Ordering::SeqCst));
                 if last_words.publish(stop).is_ok() {
                     // The DDS writer sends from its own thread.
                     std::thread::sleep(Duration::from_millis(200));

@@ -134,9 +134,10 @@ fn main() -> std::process::ExitCode {
                     tick.tick().await;
                     let status = vec![report.lock().expect("latency").report(&node)];
                     let now = system_now_ns();
-                    let mut header = farsight_msgs::std_msgs::msg::Header::default();
-                    header.stamp.sec = now.div_euclid(1_000_000_000) as i32;
-                    header.stamp.nanosec = now.rem_euclid(1_000_000_000) as u32;
+                    let header = farsight_msgs::std_msgs::msg::Header {
+                        stamp: farsight_msgs::time_of_ns(now),
+                        frame_id: String::new(),
+                    };
                     if let Err(e) = latency_out
                         .async_publish(DiagnosticArray { header, status })
                         .await

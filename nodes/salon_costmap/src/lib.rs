@@ -29,11 +29,11 @@ use std::collections::VecDeque;
 
 use farsight_msgs::{
     CostMap,
-    builtin_interfaces::msg::Time,
     geometry_msgs::msg::{Point, Pose, Quaternion},
     nav_msgs::msg::{MapMetaData, OccupancyGrid, Odometry},
     sensor_msgs::msg::{Imu, PointCloud2},
     std_msgs::msg::Header,
+    time_of_ns,
 };
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
@@ -64,13 +64,6 @@ pub fn optical_in_base(m: &MountParams) -> Isometry3<f64> {
     let mut iso = mount_isometry(m);
     iso.rotation *= optical_to_link;
     iso
-}
-
-fn time(ns: i64) -> Time {
-    Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
 }
 
 /// What one scan did, for logs and tests.
@@ -517,7 +510,7 @@ impl SalonCostmap {
             })
             .collect();
         let [ox, oy] = g.origin_m();
-        let stamp = time(self.latest_odom_ns.unwrap_or(0));
+        let stamp = time_of_ns(self.latest_odom_ns.unwrap_or(0));
         CostMap {
             header: Header {
                 stamp,
@@ -525,7 +518,7 @@ impl SalonCostmap {
             },
             info: MapMetaData {
                 // The evidence's stamp, so that a reader can tell a map that is no longer updated (0: none).
-                map_load_time: time(self.evidence_ns().unwrap_or(0)),
+                map_load_time: time_of_ns(self.evidence_ns().unwrap_or(0)),
                 resolution: g.resolution as f32,
                 width: g.side as u32,
                 height: g.side as u32,
