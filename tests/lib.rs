@@ -30,33 +30,9 @@ pub fn drive_course(
     args: &[&str],
     limit: std::time::Duration,
 ) -> (farsight_courses::EpisodeReport, std::time::Duration) {
-    let reports = tempfile::tempdir().expect("a report folder");
     let started = std::time::Instant::now();
-    let mut launch = Command::new(bin("farsight"))
-        .current_dir(farsight_testkit::repo_root())
-        .args(["launch", "launch_specs/sim.launch.yaml"])
-        .arg(format!("course:={course}"))
-        .arg(format!("report_dir:={}", reports.path().display()))
-        .args(args)
-        .arg("--bin-dir")
-        .arg(bin("farsight").parent().expect("target/<profile>"))
-        .env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .expect("farsight launch starts");
-    let status = loop {
-        if let Some(status) = launch.try_wait().expect("the launch's status") {
-            break status;
-        }
-        if started.elapsed() > limit {
-            let _ = Command::new("kill")
-                .args(["-INT", &launch.id().to_string()])
-                .status();
-            let _ = launch.wait();
-            panic!("{course} {args:?}: the drive did not end within {limit:?}");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(200));
-    };
+    let mut graph = LaunchedGraph::start(course, args);
+    let status = graph.wait_for_exit(limit);
     assert!(
         status.success(),
         "{course} {args:?}: the launch ended with {status}"
@@ -66,11 +42,136 @@ pub fn drive_course(
         .expect("a course file")
         .to_string_lossy()
         .into_owned();
-    let file = reports.path().join(format!("{name}.json"));
-    let text = std::fs::read_to_string(&file)
-        .unwrap_or_else(|e| panic!("{course}: no episode report {}: {e}", file.display()));
-    let report = farsight_courses::EpisodeReport::from_json(&text).expect("an episode report");
-    (report, started.elapsed())
+    (graph.report(&name), started.elapsed())
+}
+
+/// `launch_specs/sim.launch.yaml` running on a course, its launcher's stderr (every node's log, prefixed)
+/// collected line by line; stopped with SIGINT when dropped, unless it ended on its own.
+pub struct LaunchedGraph {
+    launch: Child,
+    lines: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+    ended: Option<std::process::ExitStatus>,
+    reports: tempfile::TempDir,
+}
+
+impl LaunchedGraph {
+    /// Launches the graph on `course` (a file under the repository) with `args` (NAME:=VALUE).
+    pub fn start(course: &str, args: &[&str]) -> Self {
+        use std::io::BufRead;
+        let reports = tempfile::tempdir().expect("a report folder");
+        let mut launch = Command::new(bin("farsight"))
+            .current_dir(farsight_testkit::repo_root())
+            .args(["launch", "launch_specs/sim.launch.yaml"])
+            .arg(format!("course:={course}"))
+            .arg(format!("report_dir:={}", reports.path().display()))
+            .args(args)
+            .arg("--bin-dir")
+            .arg(bin("farsight").parent().expect("target/<profile>"))
+            .env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("farsight launch starts");
+        let lines = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let sink = lines.clone();
+        let stderr = launch.stderr.take().expect("the launcher's stderr");
+        // Echoed, so that a failing test shows the graph's log.
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                eprintln!("{line}");
+                sink.lock().expect("log lines").push(line);
+            }
+        });
+        Self {
+            launch,
+            lines,
+            ended: None,
+            reports,
+        }
+    }
+
+    /// Whether any line of the log so far satisfies `what`.
+    pub fn seen(&self, what: impl Fn(&str) -> bool) -> bool {
+        self.lines
+            .lock()
+            .expect("log lines")
+            .iter()
+            .any(|l| what(l))
+    }
+
+    /// The pid of each start of `node` so far (more than one: it was respawned), from the launcher's
+    /// `started … node="NAME" pid=N` lines.
+    pub fn pids(&self, node: &str) -> Vec<u32> {
+        self.lines
+            .lock()
+            .expect("log lines")
+            .iter()
+            .filter_map(|l| started(l))
+            .filter(|(n, _)| n == node)
+            .map(|(_, pid)| pid)
+            .collect()
+    }
+
+    /// Waits until `done`, panicking with `what` after `limit`.
+    pub fn wait_for(&self, what: &str, limit: std::time::Duration, done: impl Fn() -> bool) {
+        let start = std::time::Instant::now();
+        while !done() {
+            assert!(start.elapsed() < limit, "waited {limit:?} for {what}");
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+    }
+
+    /// Waits for the launch to end by itself (viking_sim ends it with the episode); its exit status.
+    pub fn wait_for_exit(&mut self, limit: std::time::Duration) -> std::process::ExitStatus {
+        let start = std::time::Instant::now();
+        loop {
+            if let Some(status) = self.launch.try_wait().expect("the launch's status") {
+                self.ended = Some(status);
+                return status;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "the launch did not end within {limit:?}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        }
+    }
+
+    /// The episode report viking_sim wrote for `course_name` (the course file's stem).
+    pub fn report(&self, course_name: &str) -> farsight_courses::EpisodeReport {
+        let file = self.reports.path().join(format!("{course_name}.json"));
+        let text = std::fs::read_to_string(&file)
+            .unwrap_or_else(|e| panic!("no episode report {}: {e}", file.display()));
+        farsight_courses::EpisodeReport::from_json(&text).expect("an episode report")
+    }
+}
+
+impl Drop for LaunchedGraph {
+    fn drop(&mut self) {
+        if self.ended.is_none() {
+            let _ = Command::new("kill")
+                .args(["-INT", &self.launch.id().to_string()])
+                .status();
+            let _ = self.launch.wait();
+        }
+    }
+}
+
+/// A launcher's `started … node="NAME" pid=N` line: the node and its pid.
+fn started(line: &str) -> Option<(String, u32)> {
+    let rest = line.split_once("started ")?.1;
+    let node = rest.split_once("node=\"")?.1.split_once('"')?.0.to_owned();
+    let pid = rest
+        .split_once("pid=")?
+        .1
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
+    Some((node, pid))
 }
 
 /// A workspace binary, from target/<profile>/ next to the running test's deps/ folder.

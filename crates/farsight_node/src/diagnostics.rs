@@ -1,5 +1,5 @@
-//! What `/diagnostics` says about a node: rates of its inputs and outputs and how long ago each input last
-//! arrived.
+//! What `/diagnostics` says about a node: rates of its inputs and outputs, how long ago each input last
+//! arrived, and how many of its messages could not be decoded.
 //! Pure bookkeeping over times in nanoseconds; the shell publishes it once a second.
 
 use std::collections::{BTreeMap, VecDeque};
@@ -19,6 +19,9 @@ struct Stream {
     max_age_ns: Option<i64>,
     last_ns: Option<i64>,
     total: u64,
+    /// Messages that did not decode, and the newest one's time and problem.
+    undecodable: u64,
+    last_undecodable: Option<(i64, String)>,
 }
 
 impl Stream {
@@ -71,6 +74,19 @@ impl Diagnostics {
             .record(now_ns);
     }
 
+    /// A message on `topic` that could not be decoded, at `now_ns`; true when its problem differs from the
+    /// previous one's (worth a warning rather than a debug line).
+    pub fn on_undecodable(&mut self, topic: &str, problem: &str, now_ns: i64) -> bool {
+        let input = self.inputs.entry(topic.to_owned()).or_default();
+        input.undecodable += 1;
+        let new = input
+            .last_undecodable
+            .as_ref()
+            .is_none_or(|(_, last)| last != problem);
+        input.last_undecodable = Some((now_ns, problem.to_owned()));
+        new
+    }
+
     pub fn on_output(&mut self, topic: &str, now_ns: i64) {
         self.outputs
             .entry(topic.to_owned())
@@ -78,7 +94,8 @@ impl Diagnostics {
             .record(now_ns);
     }
 
-    /// One status per topic: inputs are WARN when stale and ERROR when nothing ever came.
+    /// One status per topic: inputs are WARN when stale or when a message failed to decode in the last
+    /// window, and ERROR when nothing ever came.
     pub fn statuses(&self, now_ns: i64) -> Vec<DiagnosticStatus> {
         let kv = |key: &str, value: String| KeyValue {
             key: key.to_owned(),
@@ -94,9 +111,20 @@ impl Diagnostics {
                 }
                 _ => (OK, "ok".to_owned()),
             };
+            let (level, message) = match &s.last_undecodable {
+                Some((t, problem)) if now_ns - t <= WINDOW_NS => (
+                    level.max(WARN),
+                    format!(
+                        "{message}; {} undecodable, newest: {problem}",
+                        s.undecodable
+                    ),
+                ),
+                _ => (level, message),
+            };
             let mut values = vec![
                 kv("rate_hz", format!("{:.2}", s.rate_hz(now_ns))),
                 kv("received", s.total.to_string()),
+                kv("undecodable", s.undecodable.to_string()),
             ];
             if let Some(age) = age_s {
                 values.push(kv("age_s", format!("{age:.3}")));
@@ -156,7 +184,8 @@ mod tests {
             input.values[0].value, "10.00",
             "50 messages in the 5 s window"
         );
-        assert_eq!(input.values[2].value, "0.000");
+        assert_eq!(input.values[2].value, "0", "nothing undecodable");
+        assert_eq!(input.values[3].value, "0.000");
         assert_eq!(statuses[1].values[0].value, "10.00");
         let later = d.statuses(now + S);
         assert_eq!(later[0].level, WARN);
@@ -165,5 +194,28 @@ mod tests {
             "{}",
             later[0].message
         );
+    }
+
+    #[test]
+    fn undecodable_messages_warn_for_a_window_and_are_counted() {
+        let mut d = Diagnostics::new("/n");
+        d.watch_input("/odom", S);
+        assert!(d.on_undecodable("/odom", "short", 10 * S));
+        assert!(!d.on_undecodable("/odom", "short", 10 * S), "a repeat");
+        assert!(d.on_undecodable("/odom", "encoding", 10 * S));
+        let never = &d.statuses(10 * S)[0];
+        assert_eq!(never.level, ERROR, "garbage is not a message received");
+        assert_eq!(never.values[1].value, "0");
+        assert_eq!(never.values[2].value, "3");
+        d.on_input("/odom", 11 * S);
+        let fresh = &d.statuses(11 * S)[0];
+        assert_eq!(fresh.level, WARN);
+        assert_eq!(fresh.message, "ok; 3 undecodable, newest: encoding");
+        let later = &d.statuses(15 * S + S / 2)[0];
+        assert_eq!(later.level, WARN, "stale by then");
+        d.on_input("/odom", 15 * S);
+        let quiet = &d.statuses(15 * S + S / 2)[0];
+        assert_eq!((quiet.level, quiet.message.as_str()), (OK, "ok"));
+        assert_eq!(quiet.values[2].value, "3", "the count stays");
     }
 }

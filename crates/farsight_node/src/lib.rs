@@ -355,6 +355,49 @@ impl<P: NodeParams> Shell<P> {
     }
 }
 
+/// A message on `topic` that could not be decoded (rustdds' error): counted on `/diagnostics` as the input's
+/// `undecodable`, and logged as a warning when its problem is new for the topic (a stream of the same
+/// garbage is one warning, then debug lines). It is not a message received.
+pub fn report_undecodable(
+    diagnostics: &Mutex<Diagnostics>,
+    topic: &str,
+    error: &impl std::fmt::Debug,
+) {
+    let problem = format!("{error:?}");
+    let new =
+        diagnostics
+            .lock()
+            .expect("diagnostics")
+            .on_undecodable(topic, &problem, system_now_ns());
+    if new {
+        tracing::warn!("undecodable message on {topic}: {problem}");
+    } else {
+        tracing::debug!("undecodable message on {topic}: {problem}");
+    }
+}
+
+/// The message of one sample taken from a subscription, recorded on `/diagnostics` as an input of `topic`
+/// received now; a sample that did not decode is reported ([`report_undecodable`]) and gives `None`.
+pub fn received<T, Info, E: std::fmt::Debug>(
+    diagnostics: &Mutex<Diagnostics>,
+    topic: &str,
+    sample: Result<(T, Info), E>,
+) -> Option<T> {
+    match sample {
+        Ok((msg, _)) => {
+            diagnostics
+                .lock()
+                .expect("diagnostics")
+                .on_input(topic, system_now_ns());
+            Some(msg)
+        }
+        Err(e) => {
+            report_undecodable(diagnostics, topic, &e);
+            None
+        }
+    }
+}
+
 /// Wall-clock time in nanoseconds. Input ages in `/diagnostics` are measured on it (time since a message
 /// was received), so they stay meaningful when the node runs on simulated time.
 pub fn system_now_ns() -> i64 {

@@ -133,20 +133,16 @@ fn main() -> std::process::ExitCode {
             tokio::spawn(async move {
                 let stream = features.async_stream();
                 futures::pin_mut!(stream);
-                while let Some(received) = stream.next().await {
-                    match received {
-                        Ok((map, _)) => {
-                            reader_diagnostics
-                                .lock()
-                                .expect("diagnostics")
-                                .on_input(&reader_topic, system_now_ns());
-                            if reader_slot.lock().expect("slot").replace(map).is_some() {
-                                reader_latency.lock().expect("latency").dropped += 1;
-                            }
-                            reader_arrived.notify_one();
-                        }
-                        Err(e) => tracing::warn!("undecodable message on {reader_topic}: {e:?}"),
+                while let Some(sample) = stream.next().await {
+                    let Some(map) =
+                        farsight_node::received(&reader_diagnostics, &reader_topic, sample)
+                    else {
+                        continue;
+                    };
+                    if reader_slot.lock().expect("slot").replace(map).is_some() {
+                        reader_latency.lock().expect("latency").dropped += 1;
                     }
+                    reader_arrived.notify_one();
                 }
             });
 

@@ -113,13 +113,6 @@ async fn live(
     futures::pin_mut!(scores, odom, goal_pose, goal_fix);
     let mut problems = Problems::default();
     let mut told_no_goal = false;
-    let arrived = |topic: &str| {
-        shell
-            .diagnostics
-            .lock()
-            .expect("diagnostics")
-            .on_input(topic, system_now_ns())
-    };
     let publish = async |out: frontier_selector::Outputs| {
         *decision.lock().expect("decision") = out.decision.diagnostic(&node);
         if let Err(e) = values.async_publish(out.values).await {
@@ -135,40 +128,33 @@ async fn live(
     };
     loop {
         tokio::select! {
-            Some(received) = scores.next() => {
-                arrived(&scores_topic);
-                let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                    .and_then(|(msg, _)| core.on_scores(&msg).map_err(|e| e.to_string()));
-                problems.outcome(&scores_topic, result);
+            Some(sample) = scores.next() => {
+                if let Some(msg) = farsight_node::received(&shell.diagnostics, &scores_topic, sample) {
+                    problems.outcome(&scores_topic, core.on_scores(&msg));
+                }
                 if let Some(out) = core.lockstep_output() {
                     publish(out).await;
                 }
             }
-            Some(received) = goal_pose.next() => {
-                arrived(&pose_topic);
+            Some(sample) = goal_pose.next() => {
+                let Some(msg) = farsight_node::received(&shell.diagnostics, &pose_topic, sample) else { continue };
                 let before = core.goal_in_odom();
-                let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                    .and_then(|(msg, _)| core.on_goal_pose(&msg).map_err(|e| e.to_string()));
                 // Goal sources repeat their goal; only a new one is news.
-                if problems.outcome(&pose_topic, result).is_some() && core.goal_in_odom() != before {
+                if problems.outcome(&pose_topic, core.on_goal_pose(&msg)).is_some() && core.goal_in_odom() != before {
                     tracing::info!("goal from {pose_topic}: {:?} in odom", core.goal_in_odom());
                 }
             }
-            Some(received) = goal_fix.next() => {
-                arrived(&fix_topic);
+            Some(sample) = goal_fix.next() => {
+                let Some(msg) = farsight_node::received(&shell.diagnostics, &fix_topic, sample) else { continue };
                 let before = core.goal_in_odom();
-                let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                    .and_then(|(msg, _)| core.on_goal_fix(&msg).map_err(|e| e.to_string()));
-                if problems.outcome(&fix_topic, result).is_some() && core.goal_in_odom() != before {
+                if problems.outcome(&fix_topic, core.on_goal_fix(&msg)).is_some() && core.goal_in_odom() != before {
                     tracing::info!("GPS goal from {fix_topic}: {:?} in odom", core.goal_in_odom());
                 }
             }
-            Some(received) = odom.next() => {
-                arrived(&odom_topic);
+            Some(sample) = odom.next() => {
+                let Some(msg) = farsight_node::received(&shell.diagnostics, &odom_topic, sample) else { continue };
                 let now = shell.now_ns();
-                let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                    .and_then(|(msg, _)| core.on_odometry(&msg, now).map_err(|e| e.to_string()));
-                match problems.outcome(&odom_topic, result) {
+                match problems.outcome(&odom_topic, core.on_odometry(&msg, now)) {
                     Some(Some(out)) => publish(out).await,
                     Some(None) if !core.has_goal() && !told_no_goal => {
                         told_no_goal = true;

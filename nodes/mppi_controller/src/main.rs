@@ -41,20 +41,17 @@ fn spawn_reader<T: farsight_msgs::RosMessage>(
         let stream = subscription.async_stream();
         futures::pin_mut!(stream);
         let mut last_problem = String::new();
-        while let Some(received) = stream.next().await {
-            let now = system_now_ns();
-            let outcome = match received {
-                Ok((msg, _)) => {
-                    diagnostics
-                        .lock()
-                        .expect("diagnostics")
-                        .on_input(&topic, now);
-                    let accepted = accept(&mut controller.lock().expect("controller"), &msg, now);
-                    arrived.notify_one();
-                    accepted.map_err(|e| e.to_string())
-                }
-                Err(e) => Err(format!("undecodable message: {e:?}")),
+        while let Some(sample) = stream.next().await {
+            let Some(msg) = farsight_node::received(&diagnostics, &topic, sample) else {
+                continue;
             };
+            let outcome = accept(
+                &mut controller.lock().expect("controller"),
+                &msg,
+                system_now_ns(),
+            )
+            .map_err(|e| e.to_string());
+            arrived.notify_one();
             match outcome {
                 Ok(()) => last_problem.clear(),
                 Err(problem) if problem != last_problem => {

@@ -57,32 +57,19 @@ fn main() -> std::process::ExitCode {
             );
             futures::pin_mut!(odom, info, image);
             let mut problems = Problems::default();
-            let arrived = |topic: &str| {
-                shell
-                    .diagnostics
-                    .lock()
-                    .expect("diagnostics")
-                    .on_input(topic, system_now_ns())
-            };
             loop {
                 tokio::select! {
-                    Some(received) = odom.next() => {
-                        arrived(&odom_topic);
-                        let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                            .and_then(|(msg, _)| core.on_odometry(&msg).map_err(|e| e.to_string()));
-                        problems.outcome(&odom_topic, result);
+                    Some(sample) = odom.next() => {
+                        let Some(msg) = farsight_node::received(&shell.diagnostics, &odom_topic, sample) else { continue };
+                        problems.outcome(&odom_topic, core.on_odometry(&msg));
                     }
-                    Some(received) = info.next() => {
-                        arrived(&info_topic);
-                        let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                            .and_then(|(msg, _)| core.on_camera_info(&msg).map_err(|e| e.to_string()));
-                        problems.outcome(&info_topic, result);
+                    Some(sample) = info.next() => {
+                        let Some(msg) = farsight_node::received(&shell.diagnostics, &info_topic, sample) else { continue };
+                        problems.outcome(&info_topic, core.on_camera_info(&msg));
                     }
-                    Some(received) = image.next() => {
-                        arrived(&image_topic);
-                        let result = received.map_err(|e| format!("undecodable: {e:?}"))
-                            .and_then(|(msg, _)| core.on_image(&msg).map_err(|e| e.to_string()));
-                        problems.outcome(&image_topic, result);
+                    Some(sample) = image.next() => {
+                        let Some(msg) = farsight_node::received(&shell.diagnostics, &image_topic, sample) else { continue };
+                        problems.outcome(&image_topic, core.on_image(&msg));
                     }
                     else => return Ok(()),
                 }

@@ -55,15 +55,8 @@ async fn feed<T: 'static + serde::de::DeserializeOwned>(
     wrap: fn(T) -> Input,
 ) {
     loop {
-        match sub.async_take().await {
-            Ok((msg, _)) => {
-                diagnostics
-                    .lock()
-                    .expect("diagnostics")
-                    .on_input(&topic, system_now_ns());
-                slot.put(wrap(msg), &latency);
-            }
-            Err(e) => tracing::warn!("undecodable message on {topic}: {e:?}"),
+        if let Some(msg) = farsight_node::received(&diagnostics, &topic, sub.async_take().await) {
+            slot.put(wrap(msg), &latency);
         }
     }
 }
@@ -150,21 +143,20 @@ fn main() -> std::process::ExitCode {
             let mut problems = Problems::default();
             loop {
                 tokio::select! {
-                    info = infos.async_take() => match info {
-                        Ok((info, _)) => {
-                            diagnostics.lock().expect("diagnostics").on_input(&info_topic, system_now_ns());
+                    info = infos.async_take() => {
+                        if let Some(info) = farsight_node::received(&diagnostics, &info_topic, info) {
                             core.on_camera_info(info);
                         }
-                        Err(e) => tracing::warn!("undecodable CameraInfo: {e:?}"),
-                    },
+                    }
                     _ = slot.ready.notified() => {
                         let Some((input, received)) = slot.frame.lock().expect("slot").take() else {
                             continue;
                         };
                         // CameraInfos that came while the model was busy belong to this frame or earlier ones.
-                        while let Ok(Some((info, _))) = infos.take() {
-                            diagnostics.lock().expect("diagnostics").on_input(&info_topic, system_now_ns());
-                            core.on_camera_info(info);
+                        while let Some(sample) = infos.take().transpose() {
+                            if let Some(info) = farsight_node::received(&diagnostics, &info_topic, sample) {
+                                core.on_camera_info(info);
+                            }
                         }
                         match tokio::task::block_in_place(|| core.process(&input)) {
                             Ok(done) => {

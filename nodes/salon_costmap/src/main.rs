@@ -98,18 +98,11 @@ fn forward<T: farsight_msgs::RosMessage>(
     tokio::spawn(async move {
         let stream = subscription.async_stream();
         futures::pin_mut!(stream);
-        while let Some(received) = stream.next().await {
-            match received {
-                Ok((msg, _)) => {
-                    diagnostics
-                        .lock()
-                        .expect("diagnostics")
-                        .on_input(&resolved, system_now_ns());
-                    if tx.send(wrap(Box::new(msg))).await.is_err() {
-                        break;
-                    }
-                }
-                Err(e) => tracing::warn!("undecodable message on {resolved}: {e:?}"),
+        while let Some(sample) = stream.next().await {
+            if let Some(msg) = farsight_node::received(&diagnostics, &resolved, sample)
+                && tx.send(wrap(Box::new(msg))).await.is_err()
+            {
+                break;
             }
         }
     });

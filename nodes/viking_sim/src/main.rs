@@ -2,6 +2,7 @@
 //! from `/viking/cmd`, in real time, faster than real time, or in lockstep with the graph.
 
 use std::path::Path;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use farsight_msgs::{
@@ -12,7 +13,7 @@ use farsight_msgs::{
     rosgraph_msgs::msg::Clock,
     sensor_msgs::msg::{CameraInfo, Image, Imu, NavSatFix, PointCloud2},
 };
-use farsight_node::{Shell, qos, system_now_ns};
+use farsight_node::{Diagnostics, Shell, qos, system_now_ns};
 use farsight_vehicle::EventKind;
 use ros2_client::{Publisher, Subscription};
 use viking_sim::{Output, Scenario, Sim, SimEvent, SimParams, messages};
@@ -98,6 +99,23 @@ fn log(event: SimEvent) {
     }
 }
 
+/// `/viking/cmd` as the bridge reads it: each command is counted on /diagnostics, an undecodable one is
+/// reported there and skipped.
+struct Commands {
+    subscription: Subscription<AckermannDriveStamped>,
+    topic: String,
+    diagnostics: Arc<Mutex<Diagnostics>>,
+}
+
+impl Commands {
+    fn decoded<Info, E: std::fmt::Debug>(
+        &self,
+        sample: Result<(AckermannDriveStamped, Info), E>,
+    ) -> Option<AckermannDriveStamped> {
+        farsight_node::received(&self.diagnostics, &self.topic, sample)
+    }
+}
+
 fn apply(sim: &mut Sim, cmd: &AckermannDriveStamped) {
     if let Err(e) = sim.command(cmd) {
         tracing::warn!("{e}");
@@ -116,7 +134,7 @@ const RESEND: Duration = Duration::from_millis(500);
 async fn await_answer(
     sim: &mut Sim,
     publishers: &Publishers,
-    commands: &Subscription<AckermannDriveStamped>,
+    commands: &Commands,
     frame: &Output,
     goal: Option<(&Publisher<PoseStamped>, PoseStamped)>,
     timeout: Duration,
@@ -129,16 +147,17 @@ async fn await_answer(
     let deadline = tokio::time::Instant::now() + timeout;
     loop {
         let resend = (tokio::time::Instant::now() + RESEND).min(deadline);
-        match tokio::time::timeout_at(resend, commands.async_take()).await {
-            Ok(Ok((cmd, _))) => {
-                let stamp = i64::from(cmd.header.stamp.sec) * 1_000_000_000
-                    + i64::from(cmd.header.stamp.nanosec);
-                if stamp >= frame_ns {
+        match tokio::time::timeout_at(resend, commands.subscription.async_take()).await {
+            Ok(sample) => {
+                if let Some(cmd) = commands.decoded(sample)
+                    && i64::from(cmd.header.stamp.sec) * 1_000_000_000
+                        + i64::from(cmd.header.stamp.nanosec)
+                        >= frame_ns
+                {
                     apply(sim, &cmd);
                     return true;
                 }
             }
-            Ok(Err(e)) => tracing::warn!("undecodable /viking/cmd: {e:?}"),
             Err(_) if tokio::time::Instant::now() >= deadline => {
                 tracing::warn!(
                     "lockstep: no answer to the frame at {:.2} s within {timeout:?}; advancing without one",
@@ -163,7 +182,7 @@ async fn await_answer(
 /// subscribers of every sensor topic have not changed for `SETTLED`, or after `timeout` in any case.
 async fn await_graph(
     publishers: &Publishers,
-    commands: &Subscription<AckermannDriveStamped>,
+    commands: &Commands,
     node: &ros2_client::Node,
     timeout: Duration,
 ) {
@@ -177,7 +196,7 @@ async fn await_graph(
             p.image.get_subscription_count(node),
             p.info.get_subscription_count(node),
             p.lidar.get_subscription_count(node),
-            commands.get_publisher_count(node),
+            commands.subscription.get_publisher_count(node),
         ]
     };
     let started = Instant::now();
@@ -223,10 +242,15 @@ fn main() -> std::process::ExitCode {
         // readers (as Nav2's) that start later.
         let goal_publisher = shell.publisher::<PoseStamped>("/goal_pose", qos::latched())?;
         let mut goal_due = Instant::now();
-        let commands =
-            shell.subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())?;
+        let commands = Commands {
+            subscription: shell
+                .subscription::<AckermannDriveStamped>("/viking/cmd", qos::commands())?,
+            topic: shell.resolve("/viking/cmd"),
+            diagnostics: shell.diagnostics.clone(),
+        };
         // Evaluation only: the cost map's agreement with the true cost goes into the episode report.
         let costmaps = shell.subscription::<CostMap>("/salon/costmap", qos::sensor_data())?;
+        let costmap_topic = shell.resolve("/salon/costmap");
         let lockstep = params.time_mode == "lockstep";
         let pace = match params.time_mode.as_str() {
             "realtime" => Some(1.0),
@@ -281,12 +305,18 @@ fn main() -> std::process::ExitCode {
                     tracing::warn!("/goal_pose not published: {e:?}");
                 }
             }
-            while let Ok(Some((map, _))) = costmaps.take() {
-                sim.observe_costmap(&map);
+            while let Some(sample) = costmaps.take().transpose() {
+                if let Some(map) =
+                    farsight_node::received(&shell.diagnostics, &costmap_topic, sample)
+                {
+                    sim.observe_costmap(&map);
+                }
             }
             // In lockstep, commands count only as answers to frames (below).
-            while !lockstep && let Ok(Some((cmd, _))) = commands.take() {
-                apply(&mut sim, &cmd);
+            while !lockstep && let Some(sample) = commands.subscription.take().transpose() {
+                if let Some(cmd) = commands.decoded(sample) {
+                    apply(&mut sim, &cmd);
+                }
             }
             if let Some(frame) = frame {
                 let timeout = Duration::from_secs_f64(params.lockstep_timeout_s);
