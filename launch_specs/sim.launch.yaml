@@ -68,6 +68,10 @@ launch:
     default: "true"
     description: false runs neither radio_features nor salon_costmap — only for the oracle rows that drive on /oracle/costmap and need no features
 - arg:
+    name: vehicle
+    default: "true"
+    description: false runs the driving graph alone, for a vehicle elsewhere on the network (the ATV's drivers and bridge, or viking_sim on another host); the launch then runs until SIGINT
+- arg:
     name: use_frontiers
     default: "true"
     description: false is the paper's NFE baseline (the waypoint always along the goal heading)
@@ -75,6 +79,7 @@ launch:
     pkg: viking_sim
     exec: viking_sim
     name: viking_sim
+    if: $(var vehicle)
     on_exit: shutdown
     param:
     - from: params/viking_sim.yaml

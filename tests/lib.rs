@@ -57,9 +57,15 @@ pub struct LaunchedGraph {
 impl LaunchedGraph {
     /// Launches the graph on `course` (a file under the repository) with `args` (NAME:=VALUE).
     pub fn start(course: &str, args: &[&str]) -> Self {
+        Self::start_via(Command::new(bin("farsight")), course, args)
+    }
+
+    /// As [`LaunchedGraph::start`], with `farsight` run by `launcher` (the binary itself, or e.g. `nsenter …
+    /// farsight` for another network namespace).
+    pub fn start_via(mut launcher: Command, course: &str, args: &[&str]) -> Self {
         use std::io::BufRead;
         let reports = tempfile::tempdir().expect("a report folder");
-        let mut launch = Command::new(bin("farsight"))
+        let mut launch = launcher
             .current_dir(farsight_testkit::repo_root())
             .args(["launch", "launch_specs/sim.launch.yaml"])
             .arg(format!("course:={course}"))
@@ -100,6 +106,16 @@ impl LaunchedGraph {
             .expect("log lines")
             .iter()
             .any(|l| what(l))
+    }
+
+    /// How many lines of the log so far satisfy `what`.
+    pub fn count(&self, what: impl Fn(&str) -> bool) -> usize {
+        self.lines
+            .lock()
+            .expect("log lines")
+            .iter()
+            .filter(|l| what(l))
+            .count()
     }
 
     /// The pid of each start of `node` so far (more than one: it was respawned), from the launcher's

@@ -1,6 +1,6 @@
 //! viking_sim over real DDS: launched from its spec it publishes every topic at its rate (measured on the
-//! message stamps, in simulated time), and in lockstep a scripted commander gets bit-identical odometry on two
-//! runs.
+//! message stamps, in simulated time), in lockstep a scripted commander gets bit-identical odometry on two
+//! runs, and SIGINT ends it even when it runs behind its pace.
 
 use farsight_graph_tests::{StopOnDrop, bin, ns};
 use std::collections::BTreeMap;
@@ -205,4 +205,40 @@ async fn lockstep_gives_bit_identical_odometry_twice() {
         "the vehicle was driving at the end: {} m/s",
         f64::from_bits(last[5])
     );
+}
+
+/// A world that cannot keep its pace (fast mode at 1000× real time) never sleeps between steps: it must still
+/// hear SIGINT and end, writing nothing it should not (the procedural world has no episode to end it).
+#[test]
+fn sigint_stops_a_world_behind_its_pace() {
+    farsight_testkit::isolated_dds_domain();
+    let mut sim = Command::new(bin("viking_sim"))
+        .args([
+            "--ros-args",
+            "-p",
+            "time_mode:=fast",
+            "-p",
+            "speed_factor:=1000.0",
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(5));
+    assert!(sim.try_wait().unwrap().is_none(), "viking_sim ended early");
+    Command::new("kill")
+        .args(["-INT", &sim.id().to_string()])
+        .status()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = sim.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            let _ = sim.kill();
+            panic!("viking_sim did not stop within 10 s of SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status}");
 }

@@ -321,7 +321,27 @@ fn setup_decoder() -> Result<()> {
         .arg(&decoder))
 }
 
+/// Debian packages the tests run: nftables' `nft` (tests/partition_dds.rs cuts and degrades a link with it;
+/// this kernel has no netem).
+fn setup_system_tools() -> Result<()> {
+    let present = |tool: &str| {
+        Command::new(tool)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if present("nft") {
+        return Ok(());
+    }
+    eprintln!("xtask: installing nftables (apt)");
+    run(Command::new("apt-get").args(["update", "-qq"]))?;
+    run(Command::new("apt-get").args(["install", "-y", "-qq", "nftables"])).context(
+        "nftables is needed by tests/partition_dds.rs: install it (`apt-get install nftables`)",
+    )
+}
+
 fn setup() -> Result<PathBuf> {
+    setup_system_tools()?;
     setup_venv()?;
     raise_socket_buffers();
     setup_model()?;

@@ -334,11 +334,11 @@ fn main() -> std::process::ExitCode {
                     return Ok(());
                 }
             }
-            if let Some(factor) = pace {
-                let due = started + sim.time().div_f64(factor);
-                tokio::time::sleep_until(due.into()).await;
-            } else {
-                tokio::task::yield_now().await;
+            match pace.map(|factor| started + sim.time().div_f64(factor)) {
+                Some(due) if Instant::now() < due => tokio::time::sleep_until(due.into()).await,
+                // Unpaced, or behind its pace: nothing to wait for, so it yields, or this task would never
+                // give SIGINT a turn.
+                _ => tokio::task::yield_now().await,
             }
         }
     })
