@@ -190,6 +190,89 @@ fn started(line: &str) -> Option<(String, u32)> {
     Some((node, pid))
 }
 
+/// One odometry message as a test keeps it: sim time [ns], forward speed [m/s], position in odom [m].
+pub type OdometrySample = (i64, f64, [f64; 2]);
+
+/// The vehicle's `/odom` as a probe node sees it, every message kept. Start it inside a tokio runtime.
+pub struct OdometryTrack {
+    samples: std::sync::Arc<std::sync::Mutex<Vec<OdometrySample>>>,
+    _probe: farsight_node::Shell<farsight_node::NoParams>,
+}
+
+impl OdometryTrack {
+    pub fn start(probe_name: &str) -> Self {
+        use futures::StreamExt;
+        let mut probe = farsight_node::Shell::start(
+            probe_name,
+            farsight_node::RosArgs::parse([probe_name.to_owned()]).expect("arguments"),
+        )
+        .expect("a probe node");
+        let odom = probe
+            .subscription::<nav_msgs::msg::Odometry>("/odom", farsight_node::qos::sensor_data())
+            .expect("/odom");
+        let samples = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let sink = samples.clone();
+        tokio::spawn(async move {
+            let stream = odom.async_stream();
+            futures::pin_mut!(stream);
+            while let Some(Ok((o, _))) = stream.next().await {
+                let p = &o.pose.pose.position;
+                sink.lock().expect("odometry").push((
+                    ns(&o.header.stamp),
+                    o.twist.twist.linear.x,
+                    [p.x, p.y],
+                ));
+            }
+        });
+        Self {
+            samples,
+            _probe: probe,
+        }
+    }
+
+    pub fn newest(&self) -> Option<OdometrySample> {
+        self.samples.lock().expect("odometry").last().copied()
+    }
+
+    /// Every sample stamped at or after `t_ns`.
+    pub fn since(&self, t_ns: i64) -> Vec<OdometrySample> {
+        let samples = self.samples.lock().expect("odometry");
+        samples.iter().filter(|s| s.0 >= t_ns).copied().collect()
+    }
+
+    /// Waits (wall time, `limit`) until the newest sample's speed satisfies `done`; that sample's sim time.
+    pub async fn wait_for(
+        &self,
+        what: &str,
+        limit: std::time::Duration,
+        done: impl Fn(f64) -> bool,
+    ) -> i64 {
+        let start = std::time::Instant::now();
+        loop {
+            if let Some((t, v, _)) = self.newest()
+                && done(v)
+            {
+                return t;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "waited {limit:?} for {what}; newest odometry {:?}",
+                self.newest()
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+    }
+}
+
+/// Driving, as the tests judge it from odometry.
+pub fn moving(speed: f64) -> bool {
+    speed > 0.5
+}
+
+pub fn at_rest(speed: f64) -> bool {
+    speed.abs() < 0.05
+}
+
 /// A workspace binary, from target/<profile>/ next to the running test's deps/ folder.
 pub fn bin(name: &str) -> std::path::PathBuf {
     let exe = std::env::current_exe().expect("test executable");

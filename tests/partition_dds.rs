@@ -6,13 +6,9 @@
 //! Lossy: nothing dies, and the graph drives again once the loss ends. No packet leaves the namespaces.
 
 use std::process::{Child, Command};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use farsight_graph_tests::{LaunchedGraph, StopOnDrop, bin, ns};
-use farsight_msgs::nav_msgs::msg::Odometry;
-use farsight_node::{NoParams, RosArgs, Shell, qos};
-use futures::StreamExt;
+use farsight_graph_tests::{LaunchedGraph, OdometryTrack, StopOnDrop, at_rest, bin, moving};
 
 const HERE: &str = "10.77.0.1";
 const THERE: &str = "10.77.0.2";
@@ -84,31 +80,6 @@ fn link_loss(there: &Namespace, percent: u32) {
     there.sh(&rules(HERE));
 }
 
-/// Sim time [ns], forward speed [m/s] and position of each odometry message.
-type Track = Arc<Mutex<Vec<(i64, f64, [f64; 2])>>>;
-
-fn newest(track: &Track) -> Option<(i64, f64, [f64; 2])> {
-    track.lock().unwrap().last().copied()
-}
-
-/// Waits (wall time, `limit`) until the newest odometry satisfies `done`; its sim time.
-async fn wait_for(track: &Track, what: &str, limit: Duration, done: impl Fn(f64) -> bool) -> i64 {
-    let start = Instant::now();
-    loop {
-        if let Some((t, v, _)) = newest(track)
-            && done(v)
-        {
-            return t;
-        }
-        assert!(
-            start.elapsed() < limit,
-            "waited {limit:?} for {what}; newest odometry {:?}",
-            newest(track)
-        );
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-}
-
 #[tokio::test(flavor = "multi_thread")]
 async fn a_cut_link_stops_the_vehicle_and_the_graph_drives_again_when_it_returns() {
     farsight_testkit::isolated_dds_domain();
@@ -164,50 +135,31 @@ async fn a_cut_link_stops_the_vehicle_and_the_graph_drives_again_when_it_returns
         &["vehicle:=false", "lockstep:=false"],
     );
 
-    let track: Track = Arc::default();
-    let mut probe =
-        Shell::<NoParams>::start("partition_probe", RosArgs::parse(["p".into()]).unwrap()).unwrap();
-    let odom = probe
-        .subscription::<Odometry>("/odom", qos::sensor_data())
-        .unwrap();
-    let sink = track.clone();
-    tokio::spawn(async move {
-        let stream = odom.async_stream();
-        futures::pin_mut!(stream);
-        while let Some(Ok((o, _))) = stream.next().await {
-            let p = &o.pose.pose.position;
-            sink.lock()
-                .unwrap()
-                .push((ns(&o.header.stamp), o.twist.twist.linear.x, [p.x, p.y]));
-        }
-    });
-
-    let moving = |v: f64| v > 0.5;
-    let at_rest = |v: f64| v.abs() < 0.05;
-    wait_for(
-        &track,
-        "the graph on the far side to drive the vehicle",
-        Duration::from_secs(240),
-        moving,
-    )
-    .await;
+    let track = OdometryTrack::start("partition_probe");
+    track
+        .wait_for(
+            "the graph on the far side to drive the vehicle",
+            Duration::from_secs(240),
+            moving,
+        )
+        .await;
     tokio::time::sleep(Duration::from_secs(3)).await;
 
     // The link is cut.
     let stops_before = graph.count(|l| l.contains("mppi_controller: stopped"));
     let trips_before = trips();
     link_loss(&there, 100);
-    let (cut_at, speed_at_cut, cut_pos) = newest(&track).unwrap();
-    let rest_at = wait_for(
-        &track,
-        "the vehicle to stop after the cut",
-        Duration::from_secs(20),
-        at_rest,
-    )
-    .await;
+    let (cut_at, speed_at_cut, cut_pos) = track.newest().unwrap();
+    let rest_at = track
+        .wait_for(
+            "the vehicle to stop after the cut",
+            Duration::from_secs(20),
+            at_rest,
+        )
+        .await;
     let stop_s = (rest_at - cut_at) as f64 * 1e-9;
     tokio::time::sleep(Duration::from_secs(3)).await;
-    let (_, speed_later, pos_later) = newest(&track).unwrap();
+    let (_, speed_later, pos_later) = track.newest().unwrap();
     let rolled_m = (pos_later[0] - cut_pos[0]).hypot(pos_later[1] - cut_pos[1]);
     println!(
         "cut at {speed_at_cut:.2} m/s: at rest {stop_s:.2} s later (sim time), {rolled_m:.2} m from the cut"
@@ -234,13 +186,13 @@ async fn a_cut_link_stops_the_vehicle_and_the_graph_drives_again_when_it_returns
     // The link returns.
     link_loss(&there, 0);
     let back = Instant::now();
-    wait_for(
-        &track,
-        "the graph to drive again after the cut",
-        Duration::from_secs(60),
-        moving,
-    )
-    .await;
+    track
+        .wait_for(
+            "the graph to drive again after the cut",
+            Duration::from_secs(60),
+            moving,
+        )
+        .await;
     println!(
         "driving again {:.1} s (wall) after the link returned",
         back.elapsed().as_secs_f64()
@@ -250,17 +202,11 @@ async fn a_cut_link_stops_the_vehicle_and_the_graph_drives_again_when_it_returns
     link_loss(&there, 30);
     let trips_before = trips();
     let lossy = Instant::now();
-    let (lossy_from, _, _) = newest(&track).unwrap();
+    let (lossy_from, _, _) = track.newest().unwrap();
     while lossy.elapsed() < Duration::from_secs(15) {
         tokio::time::sleep(Duration::from_millis(200)).await;
     }
-    let during: Vec<_> = track
-        .lock()
-        .unwrap()
-        .iter()
-        .filter(|(t, _, _)| *t >= lossy_from)
-        .copied()
-        .collect();
+    let during = track.since(lossy_from);
     let moving_share =
         during.iter().filter(|(_, v, _)| moving(*v)).count() as f64 / during.len().max(1) as f64;
     println!(
@@ -270,13 +216,13 @@ async fn a_cut_link_stops_the_vehicle_and_the_graph_drives_again_when_it_returns
         trips() - trips_before
     );
     link_loss(&there, 0);
-    wait_for(
-        &track,
-        "the graph to drive again after the loss",
-        Duration::from_secs(60),
-        moving,
-    )
-    .await;
+    track
+        .wait_for(
+            "the graph to drive again after the loss",
+            Duration::from_secs(60),
+            moving,
+        )
+        .await;
 
     for node in [
         "radio_features",

@@ -170,6 +170,17 @@ pub struct Shell<P: NodeParams> {
     name: String,
     remaps: Vec<(String, String)>,
     context: Context,
+    /// Ends the self-check with the shell (a test process outlives its shells).
+    _self_check: Option<SelfCheck>,
+}
+
+/// While it lives, the self-check thread watches the node's heartbeat.
+struct SelfCheck(Arc<AtomicBool>);
+
+impl Drop for SelfCheck {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::SeqCst);
+    }
 }
 
 /// UDP socket buffers large enough for multi-MiB FeatureMaps (the kernel caps them at net.core.rmem_max).
@@ -270,8 +281,10 @@ impl<P: NodeParams> Shell<P> {
             name,
             remaps,
             context,
+            _self_check: None,
         };
         shell.spawn_diagnostics()?;
+        shell._self_check = Some(shell.spawn_self_check()?);
         Ok(shell)
     }
 
@@ -327,6 +340,60 @@ impl<P: NodeParams> Shell<P> {
             stamp: farsight_msgs::time_of_ns(ns),
             frame_id: frame_id.to_owned(),
         }
+    }
+
+    /// The node's DDS participant must keep hearing itself: a heartbeat on the hidden topic
+    /// `<node>/_alive`, once a second, to its own reader. RustDDS's event loop ends for good when a poll
+    /// fails — epoll_wait returns EINTR after SIGSTOP and SIGCONT (a debugger, a frozen container) — and
+    /// leaves the process alive and deaf, which the launcher cannot see. A plain thread, so that a wedged
+    /// runtime cannot stop it either, ends the process (respawned as after a panic) once nothing has been
+    /// heard for [`SELF_CHECK_DEADLINE`], counted from the first heartbeat heard (a slow start is not a
+    /// hang).
+    fn spawn_self_check(&mut self) -> Result<SelfCheck, ShellError> {
+        use farsight_msgs::std_msgs::msg::String as Text;
+        let topic = format!("{}/_alive", self.node.fully_qualified_name());
+        let beat: Publisher<Text> = self.publisher(&topic, qos::sensor_data())?;
+        let echo: Subscription<Text> = self.subscription(&topic, qos::sensor_data())?;
+        let heard = Arc::new(std::sync::atomic::AtomicI64::new(0));
+        let heard_by_reader = heard.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_secs(1));
+            loop {
+                tick.tick().await;
+                let _ = beat.async_publish(Text::default()).await;
+            }
+        });
+        tokio::spawn(async move {
+            use futures::StreamExt;
+            let stream = echo.async_stream();
+            futures::pin_mut!(stream);
+            while stream.next().await.is_some() {
+                heard_by_reader.store(system_now_ns(), Ordering::SeqCst);
+            }
+        });
+        let node = self.node.fully_qualified_name();
+        let watching = Arc::new(AtomicBool::new(true));
+        let still_watching = watching.clone();
+        std::thread::Builder::new()
+            .name("self-check".into())
+            .spawn(move || {
+                while still_watching.load(Ordering::SeqCst) {
+                    std::thread::sleep(Duration::from_secs(1));
+                    let last = heard.load(Ordering::SeqCst);
+                    let silent_ns = system_now_ns() - last;
+                    if last > 0 && silent_ns > SELF_CHECK_DEADLINE.as_nanos() as i64 {
+                        eprintln!(
+                            "{node}: its DDS participant has not heard its own heartbeat for {:.1} s (its \
+                             event loop died, or the node is wedged); exiting with {PANIC_EXIT_CODE} so that \
+                             it is restarted",
+                            silent_ns as f64 * 1e-9
+                        );
+                        std::process::exit(PANIC_EXIT_CODE);
+                    }
+                }
+            })
+            .map_err(|e| ShellError::Dds(format!("self-check thread: {e}")))?;
+        Ok(SelfCheck(watching))
     }
 
     fn spawn_diagnostics(&mut self) -> Result<(), ShellError> {
@@ -455,6 +522,11 @@ where
         }
     })
 }
+
+/// How long a node may go without hearing its own heartbeat before it ends itself (see
+/// `Shell::spawn_self_check`). Not a stop deadline — mppi_controller's input deadlines (≤ 2 s) stop the
+/// vehicle first — but the time until a deaf node is restarted.
+pub const SELF_CHECK_DEADLINE: Duration = Duration::from_secs(10);
 
 /// Exit code of a node that panicked (Rust's own): the launcher respawns it, as it does not a node that
 /// refused its configuration (2).
