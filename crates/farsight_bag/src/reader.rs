@@ -368,9 +368,15 @@ impl McapFile {
                         ))
                     })
                     .collect::<Result<_, BagError>>()?;
+                let chunks = summary
+                    .chunk_indexes
+                    .iter()
+                    .filter_map(|c| Some((c.compressed_data_offset().ok()?, c.clone())))
+                    .collect();
                 Kind::Indexed {
                     reader,
                     channels,
+                    chunks,
                     buf: Vec::new(),
                     file,
                 }
@@ -423,6 +429,60 @@ impl McapFile {
             source,
         }
     }
+}
+
+/// mcap's indexed reader decompresses a chunk without checking its CRC (its linear reader does): the CRC
+/// of the chunk's records, from the chunk's own header, against what `compressed` decompresses to. A CRC
+/// of 0 means none was computed.
+fn check_chunk_crc(
+    file: &mut File,
+    chunk: &mcap::records::ChunkIndex,
+    compressed: &[u8],
+) -> Result<(), String> {
+    // Chunk record: opcode (1), length (8), message start and end time (8 + 8), uncompressed size (8),
+    // then the CRC (4).
+    let mut crc = [0; 4];
+    file.seek(SeekFrom::Start(chunk.chunk_start_offset + 33))
+        .and_then(|_| file.read_exact(&mut crc))
+        .map_err(|e| format!("the chunk at offset {}: {e}", chunk.chunk_start_offset))?;
+    let expected = u32::from_le_bytes(crc);
+    if expected == 0 {
+        return Ok(());
+    }
+    let size = chunk.uncompressed_size;
+    if size > RECORD_LIMIT as u64 {
+        return Err(format!(
+            "the chunk at offset {} says it holds {size} bytes, more than any bag message ({RECORD_LIMIT})",
+            chunk.chunk_start_offset
+        ));
+    }
+    let records = match chunk.compression.as_str() {
+        "" => std::borrow::Cow::Borrowed(compressed),
+        "zstd" => {
+            std::borrow::Cow::Owned(zstd::bulk::decompress(compressed, size as usize).map_err(
+                |e| format!("the zstd chunk at offset {}: {e}", chunk.chunk_start_offset),
+            )?)
+        }
+        "lz4" => {
+            let mut out = Vec::with_capacity(size as usize);
+            lz4::Decoder::new(compressed)
+                .and_then(|d| d.take(size).read_to_end(&mut out))
+                .map_err(|e| {
+                    format!("the lz4 chunk at offset {}: {e}", chunk.chunk_start_offset)
+                })?;
+            std::borrow::Cow::Owned(out)
+        }
+        // mcap refuses it when it decompresses the chunk, naming the compression.
+        _ => return Ok(()),
+    };
+    let actual = crc32fast::hash(&records);
+    if actual != expected {
+        return Err(format!(
+            "the chunk at offset {} is damaged: its records' CRC is {actual:#010x}, its header says {expected:#010x}",
+            chunk.chunk_start_offset
+        ));
+    }
+    Ok(())
 }
 
 fn topics_from_summary(path: &Path, summary: &Summary) -> Result<Vec<TopicCount>, BagError> {
@@ -588,6 +648,8 @@ enum Kind {
     Indexed {
         reader: IndexedReader,
         channels: HashMap<u16, Arc<Topic>>,
+        /// The summary's chunk indexes by where their compressed data starts (what the reader asks for).
+        chunks: HashMap<u64, mcap::records::ChunkIndex>,
         buf: Vec<u8>,
         file: File,
     },
@@ -634,6 +696,7 @@ impl FileStream {
         let Kind::Indexed {
             reader,
             channels,
+            chunks,
             buf,
             file,
         } = &mut self.kind
@@ -662,6 +725,11 @@ impl FileStream {
                         .and_then(|_| file.read_exact(buf));
                     if let Err(e) = read {
                         return Some(Err(self.mcap_error(e.into())));
+                    }
+                    if let Some(chunk) = chunks.get(&offset)
+                        && let Err(what) = check_chunk_crc(file, chunk, buf)
+                    {
+                        return Some(Err(BagError::invalid(&self.path, what)));
                     }
                     if let Err(e) = reader.insert_chunk_record_data(offset, buf) {
                         return Some(Err(self.mcap_error(e)));

@@ -340,3 +340,23 @@ fn a_chunk_index_with_a_huge_uncompressed_size_is_an_error_not_an_allocation() {
     patch_chunk_index(&path, |compressed, _| (compressed, 1 << 40));
     nothing_read_then(&path, "bag_0.mcap", "exceeds limit");
 }
+
+/// A damaged byte inside an indexed file's chunk is reported by its CRC: mcap's indexed reader checks none,
+/// and an uncompressed chunk (as other writers make them) read back the damaged payload as if it were good.
+#[test]
+fn a_damaged_chunk_of_an_indexed_file_fails_its_crc() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = raw_mcap(&tmp.path().join("c.mcap"), "ros2", "cdr", true);
+    let (read, errors) = read_until_error(&path);
+    assert_eq!(
+        (read.len(), errors.len()),
+        (1, 0),
+        "the undamaged file reads"
+    );
+    patch(&path, b"MARKERPAYLOAD", b"MARKERPAYLOAX");
+    let summary = mcap::Summary::read(&std::fs::read(&path).unwrap())
+        .unwrap()
+        .expect("the summary is intact, so the index is used");
+    assert_eq!(summary.chunk_indexes[0].compression, "");
+    nothing_read_then(&path, "c.mcap", "CRC");
+}
