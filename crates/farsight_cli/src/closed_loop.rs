@@ -28,8 +28,9 @@ pub struct ClosedLoopTableCommand {
     out: PathBuf,
 }
 
-/// Every finished episode under `drives/<method>/seed_<n>/` on one of `courses`. An unfinished one (a drive
-/// cut short, which `cargo xtask closed-loop` drives again) is left out and named.
+/// Every finished episode under `drives/<method>/seed_<n>/` on one of `courses`, in the order of `courses`
+/// (the table's rows), then of seeds. An unfinished one (a drive cut short, which `cargo xtask closed-loop`
+/// drives again) is left out and named.
 fn read_drives(
     drives: &Path,
     methods: &[String],
@@ -76,6 +77,8 @@ fn read_drives(
     if out.is_empty() {
         bail!("no episode reports under {}", drives.display());
     }
+    // Directory listings come in no particular order.
+    out.sort_by_key(|d| (courses.iter().position(|c| *c == d.report.course), d.seed));
     Ok(out)
 }
 
@@ -193,5 +196,17 @@ mod tests {
         .unwrap();
         let courses: Vec<&str> = drives.iter().map(|d| d.report.course.as_str()).collect();
         assert_eq!(courses, ["course_1"]);
+    }
+
+    #[test]
+    fn drives_come_in_the_order_of_the_courses_asked_for() {
+        let dir = tempfile::tempdir().unwrap();
+        let asked: Vec<String> = (1..=9).rev().map(|i| format!("course_{i}")).collect();
+        for course in &asked {
+            write(dir.path(), course, Outcome::Goal);
+        }
+        let drives = read_drives(dir.path(), &["Ours".into()], &asked).unwrap();
+        let courses: Vec<&str> = drives.iter().map(|d| d.report.course.as_str()).collect();
+        assert_eq!(courses, asked);
     }
 }
