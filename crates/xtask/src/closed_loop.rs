@@ -90,6 +90,8 @@ pub struct Plan {
     pub methods: Vec<Method>,
     pub only: Vec<String>,
     pub limit_s: u64,
+    /// Rewrite the README's Table III and docs/img/ from the result.
+    pub publish: bool,
 }
 
 /// Drives each drive of `plan` not driven yet into `out/drives/<method>/seed_<n>/`, then tabulates every
@@ -101,6 +103,7 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
         methods,
         only,
         limit_s,
+        publish: to_readme,
     } = plan;
     let limit_s = *limit_s;
     if let Some(unknown) = only.iter().find(|o| !methods.iter().any(|m| &m.name == *o)) {
@@ -176,7 +179,14 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
         table.arg("--course").arg(c);
     }
     run(&mut table)?;
-    publish(out)
+    if *to_readme {
+        publish(out)
+    } else {
+        eprintln!(
+            "xtask: the README keeps its table (only all ten courses in data/closed_loop replace it)"
+        );
+        Ok(())
+    }
 }
 
 /// Whether `report` is an episode that ended (at the goal or the time limit): viking_sim also writes an

@@ -59,8 +59,8 @@ enum Task {
     },
     /// The paper's Table III in the simulator: ours, LRN, DOS, NFE (and any --model) drive every course with
     /// every seed through the whole graph, one drive at a time; OUT/drives/, OUT/tables.md, results.json and
-    /// one overlay per course; the README's Table III and docs/img/closed_loop_*.png are rewritten from them.
-    /// Resumes where it stopped.
+    /// one overlay per course; the README's Table III and docs/img/closed_loop_*.png are rewritten from them
+    /// when every course was driven into the default OUT. Resumes where it stopped.
     ClosedLoop {
         #[arg(long, default_value = "data/closed_loop")]
         out: PathBuf,
@@ -503,6 +503,9 @@ fn main() -> Result<()> {
         } => {
             let ort = setup()?;
             let bin = build_sim_graph()?;
+            // Only the table of record (every course, in data/closed_loop) goes into the README: a check
+            // drive elsewhere or on a few courses would overwrite it.
+            let publish = courses.is_empty() && out == Path::new("data/closed_loop");
             if courses.is_empty() {
                 courses = (1..=10)
                     .map(|i| PathBuf::from(format!("courses/course_{i}.yaml")))
@@ -514,6 +517,7 @@ fn main() -> Result<()> {
                 methods: closed_loop::methods(&root().join(data), &models)?,
                 only,
                 limit_s,
+                publish,
             };
             closed_loop::closed_loop(&root().join(out), &bin.join("farsight"), &ort, &plan)
         }
