@@ -24,6 +24,10 @@ launch:
     default: episodes
     description: where the episode report goes
 - arg:
+    name: report_every_s
+    default: "0.0"
+    description: the report's track keeps a pose every this many seconds (0.0 every pose; cargo xtask closed-loop uses 0.5)
+- arg:
     name: model_path
     default: $(find-pkg-share farsight)/.cache/models/dinov2_vits14_backbone.onnx
     description: the VFM as ONNX (default the DINOv2-S/14 backbone made by `cargo xtask setup`)
@@ -91,6 +95,8 @@ launch:
       value: $(var camera)
     - name: report_dir
       value: $(var report_dir)
+    - name: report_every_s
+      value: $(var report_every_s)
     - name: noise_seed
       value: $(var noise_seed)
     - name: true_costmap

@@ -15,5 +15,6 @@
     lockstep_timeout_s: 10.0
     noise_seed: 1
     report_dir: episodes    # a course's episode report goes here: <course>.json and <course>.png
+    report_every_s: 0.0     # the report's track keeps a pose every this many seconds (0: every pose)
     exit_after_episode: true  # end the node when a course's episode is over
     true_costmap: false       # evaluation only: the true cost around the vehicle on /oracle/costmap (a course)

@@ -216,6 +216,36 @@ impl EpisodeReport {
     pub fn from_json(text: &str) -> serde_json::Result<Self> {
         serde_json::from_str(text)
     }
+
+    /// The report with its tracks thinned to a pose every `every_s` of simulation time (each leg keeps its first
+    /// and last pose) and positions rounded to centimetres: small enough to keep every drive of a table in git,
+    /// and still the same picture. Counts, times and distances are the full report's.
+    pub fn thinned(&self, every_s: f64) -> Self {
+        let cm = |v: f64| (v * 100.0).round() / 100.0;
+        let legs = self
+            .legs
+            .iter()
+            .map(|leg| {
+                let mut kept: Vec<[f64; 3]> = Vec::new();
+                for (i, &[t, x, y]) in leg.iter().enumerate() {
+                    let due = kept.last().is_none_or(|&[t0, ..]| t - t0 >= every_s);
+                    if due || i + 1 == leg.len() {
+                        kept.push([cm(t), cm(x), cm(y)]);
+                    }
+                }
+                kept
+            })
+            .collect();
+        Self {
+            legs,
+            optimal_path: self
+                .optimal_path
+                .iter()
+                .map(|&[x, y]| [cm(x), cm(y)])
+                .collect(),
+            ..self.clone()
+        }
+    }
 }
 
 /// Judges one episode pose by pose; see the module documentation for the rules. `R` is `&Referee` for a
@@ -595,5 +625,48 @@ mod tests {
         let json = report.to_json();
         assert!(json.contains("\"reason\": \"dead_end\""), "{json}");
         assert_eq!(EpisodeReport::from_json(&json).unwrap(), report);
+    }
+
+    #[test]
+    fn a_thinned_report_keeps_every_legs_ends_and_one_pose_per_interval() {
+        let referee = referee();
+        let mut rec = EpisodeRecorder::new(&referee, "scripted");
+        let mut t = 0.0;
+        drive(&mut rec, &referee, &mut t, &[START, [60.0, 90.0]]);
+        let full = rec.report();
+        let thin = full.thinned(2.0);
+        assert_eq!(thin.legs.len(), full.legs.len());
+        for (thin_leg, full_leg) in thin.legs.iter().zip(&full.legs) {
+            let ends = |l: &Vec<[f64; 3]>| [l[0], l[l.len() - 1]];
+            for (a, b) in ends(thin_leg).iter().zip(ends(full_leg)) {
+                for k in 0..3 {
+                    assert!((a[k] - b[k]).abs() <= 0.005, "{a:?} vs {b:?}");
+                }
+            }
+            // Interior poses are at least 2 s apart; only the last may follow its neighbour sooner.
+            for pair in thin_leg[..thin_leg.len() - 1].windows(2) {
+                assert!(pair[1][0] - pair[0][0] >= 2.0 - 0.01, "{pair:?}");
+            }
+            let span = full_leg[full_leg.len() - 1][0] - full_leg[0][0];
+            assert!(thin_leg.len() <= (span / 2.0).floor() as usize + 2);
+        }
+        assert!(
+            thin.legs.iter().map(Vec::len).sum::<usize>() < full.legs.iter().map(Vec::len).sum()
+        );
+        assert_eq!(
+            (
+                thin.interventions.clone(),
+                thin.time_s,
+                thin.distance_m,
+                thin.outcome
+            ),
+            (
+                full.interventions.clone(),
+                full.time_s,
+                full.distance_m,
+                full.outcome
+            )
+        );
+        assert_eq!(EpisodeReport::from_json(&thin.to_json()).unwrap(), thin);
     }
 }

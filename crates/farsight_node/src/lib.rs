@@ -14,11 +14,14 @@ pub mod qos;
 use std::future::Future;
 use std::net::{IpAddr, Ipv4Addr};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use farsight_msgs::{RosMessage, diagnostic_msgs::msg::DiagnosticArray, std_msgs::msg::Header};
+use farsight_msgs::{
+    RosMessage, diagnostic_msgs::msg::DiagnosticArray, rosgraph_msgs::msg::Clock,
+    std_msgs::msg::Header,
+};
 use ros2_client::{
     Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
 };
@@ -170,6 +173,8 @@ pub struct Shell<P: NodeParams> {
     name: String,
     remaps: Vec<(String, String)>,
     context: Context,
+    /// The newest `/clock` [ns] (0 before the first), which `now_ns` reads when `use_sim_time` is true.
+    sim_time_ns: Arc<AtomicI64>,
     /// Ends the self-check with the shell (a test process outlives its shells).
     _self_check: Option<SelfCheck>,
 }
@@ -281,8 +286,10 @@ impl<P: NodeParams> Shell<P> {
             name,
             remaps,
             context,
+            sim_time_ns: Arc::new(AtomicI64::new(0)),
             _self_check: None,
         };
+        shell.spawn_clock()?;
         shell.spawn_diagnostics()?;
         shell._self_check = Some(shell.spawn_self_check()?);
         Ok(shell)
@@ -328,9 +335,18 @@ impl<P: NodeParams> Shell<P> {
             .map_err(dds)
     }
 
-    /// ROS time in nanoseconds: `/clock` when `use_sim_time` is true, else the system clock.
+    /// ROS time in nanoseconds: the newest `/clock` when `use_sim_time` is true (0 before the first, as in
+    /// rclcpp), else the system clock.
     pub fn now_ns(&self) -> i64 {
-        self.node.time_now().to_nanos()
+        let use_sim_time = matches!(
+            self.node.get_parameter(params::USE_SIM_TIME),
+            Some(ros2_client::ParameterValue::Boolean(true))
+        );
+        if use_sim_time {
+            self.sim_time_ns.load(Ordering::SeqCst)
+        } else {
+            system_now_ns()
+        }
     }
 
     /// A header stamped now.
@@ -394,6 +410,34 @@ impl<P: NodeParams> Shell<P> {
             })
             .map_err(|e| ShellError::Dds(format!("self-check thread: {e}")))?;
         Ok(SelfCheck(watching))
+    }
+
+    /// Follows `/clock` as ROS 2 publishes it, `rosgraph_msgs/msg/Clock` with rclcpp's clock QoS (best effort,
+    /// keep last 1). ros2-client 0.12's spinner reads `/clock` as `builtin_interfaces/msg/Time`: the same
+    /// bytes, so RustDDS writers reach it, but Fast DDS and Cyclone match readers by type name and never
+    /// deliver `ros2 bag play --clock`'s or a simulator's clock to it.
+    fn spawn_clock(&mut self) -> Result<(), ShellError> {
+        let clock: Subscription<Clock> = self.subscription(
+            "/clock",
+            qos::sensor_data().history(ros2_client::qos::History::KeepLast { depth: 1 }),
+        )?;
+        let sim_time_ns = self.sim_time_ns.clone();
+        let diagnostics = self.diagnostics.clone();
+        tokio::spawn(async move {
+            use futures::StreamExt;
+            let stream = clock.async_stream();
+            futures::pin_mut!(stream);
+            while let Some(sample) = stream.next().await {
+                match sample {
+                    Ok((Clock { clock }, _)) => sim_time_ns.store(
+                        i64::from(clock.sec) * 1_000_000_000 + i64::from(clock.nanosec),
+                        Ordering::SeqCst,
+                    ),
+                    Err(e) => report_undecodable(&diagnostics, "/clock", &e),
+                }
+            }
+        });
+        Ok(())
     }
 
     fn spawn_diagnostics(&mut self) -> Result<(), ShellError> {

@@ -108,7 +108,7 @@ pub struct ParamTable {
     values: BTreeMap<String, (ParameterValue, Source)>,
 }
 
-/// `use_sim_time` is every node's, handled by ros2-client itself (it switches `time_now` to /clock).
+/// `use_sim_time` is every node's: with it true, `Shell::now_ns` reads `/clock` instead of the system clock.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
 impl ParamTable {

@@ -2,6 +2,10 @@
 //! every seed, one drive at a time, each the real graph (`launch_specs/sim.launch.yaml`) over DDS in its own
 //! network namespace; then `farsight closed-loop-table` makes the table, results.json and the overlays, and the
 //! README's table is rewritten from them. A drive whose episode ended is not driven again (resumable).
+//!
+//! The drives of record are kept in git (`results/closed_loop/drives/`, a report with a pose every 0.5 s, ~15 KB
+//! a drive), because the table takes many machine-hours and each session's machine is new: what one session
+//! drove, the next one tabulates with its own. Each drive's log, full picture and report stay in `OUT/raw/`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -94,8 +98,8 @@ pub struct Plan {
     pub publish: bool,
 }
 
-/// Drives each drive of `plan` not driven yet into `out/drives/<method>/seed_<n>/`, then tabulates every
-/// method driven so far.
+/// Drives each drive of `plan` not in `out/drives/<method>/seed_<n>/` yet (its log and picture into
+/// `out/raw/…`), then tabulates every method driven so far.
 pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Result<()> {
     let Plan {
         courses,
@@ -128,6 +132,7 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
     }
     let bin = farsight.parent().context("the farsight binary's folder")?;
     let drives = out.join("drives");
+    let raw = out.join("raw");
     let total = courses.len() * seeds.len() * driven.len();
     let progress = indicatif::ProgressBar::new(total as u64).with_style(
         indicatif::ProgressStyle::with_template(
@@ -144,18 +149,21 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
         for &seed in seeds {
             for &method in &driven {
                 progress.set_message(format!("{} {name} seed {seed}", method.name));
-                let dir = drives.join(&method.name).join(format!("seed_{seed}"));
-                let report = dir.join(format!("{name}.json"));
-                if !finished(&report) {
+                let at = Path::new(&method.name).join(format!("seed_{seed}"));
+                let record = drives.join(&at).join(format!("{name}.json"));
+                if finished(&record).is_none() {
+                    let dir = raw.join(&at);
                     std::fs::create_dir_all(&dir)?;
                     drive(bin, ort, course, seed, method, &dir, limit_s)?;
-                    if !finished(&report) {
+                    let Some(report) = finished(&dir.join(format!("{name}.json"))) else {
                         bail!(
                             "{} on {name}, seed {seed}: no finished episode (cut short by --limit-s, or the graph failed); see {}",
                             method.name,
                             dir.join(format!("{name}.log")).display()
                         );
-                    }
+                    };
+                    std::fs::create_dir_all(drives.join(&at))?;
+                    std::fs::write(&record, serde_json::to_string(&report)?)?;
                 }
                 progress.inc(1);
             }
@@ -183,20 +191,24 @@ pub fn closed_loop(out: &Path, farsight: &Path, ort: &Path, plan: &Plan) -> Resu
         publish(out)
     } else {
         eprintln!(
-            "xtask: the README keeps its table (only all ten courses in data/closed_loop replace it)"
+            "xtask: the README keeps its table (only all ten courses in results/closed_loop replace it)"
         );
         Ok(())
     }
 }
 
-/// Whether `report` is an episode that ended (at the goal or the time limit): viking_sim also writes an
-/// unfinished one when a run is interrupted, and that drive is driven again.
-fn finished(report: &Path) -> bool {
-    std::fs::read_to_string(report)
+/// The report at `path` if it is an episode that ended (at the goal or the time limit): viking_sim also writes
+/// an unfinished one when a run is interrupted, and that drive is driven again.
+fn finished(path: &Path) -> Option<serde_json::Value> {
+    std::fs::read_to_string(path)
         .ok()
         .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-        .is_some_and(|r| r["outcome"] != "unfinished")
+        .filter(|r| r["outcome"] != "unfinished")
 }
+
+/// A pose of the track every this many seconds keeps a drive's report small enough for git (it draws the same
+/// overlay).
+const REPORT_EVERY_S: f64 = 0.5;
 
 /// One drive: the launch in a fresh network namespace, its log in `dir/<course>.log`.
 fn drive(
@@ -213,6 +225,7 @@ fn drive(
     let mut launch = sim_launch(bin, ort, course, dir, limit_s);
     launch
         .arg(format!("noise_seed:={seed}"))
+        .arg(format!("report_every_s:={REPORT_EVERY_S}"))
         .args(method.launch_args())
         .stdout(Stdio::from(log.try_clone()?))
         .stderr(Stdio::from(log));

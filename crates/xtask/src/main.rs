@@ -62,7 +62,7 @@ enum Task {
     /// one overlay per course; the README's Table III and docs/img/closed_loop_*.png are rewritten from them
     /// when every course was driven into the default OUT. Resumes where it stopped.
     ClosedLoop {
-        #[arg(long, default_value = "data/closed_loop")]
+        #[arg(long, default_value = "results/closed_loop")]
         out: PathBuf,
         /// Where `cargo xtask evaluate` left LRN's and DOS's decoders.
         #[arg(long, default_value = "data")]
@@ -503,9 +503,9 @@ fn main() -> Result<()> {
         } => {
             let ort = setup()?;
             let bin = build_sim_graph()?;
-            // Only the table of record (every course, in data/closed_loop) goes into the README: a check
+            // Only the table of record (every course, in results/closed_loop) goes into the README: a check
             // drive elsewhere or on a few courses would overwrite it.
-            let publish = courses.is_empty() && out == Path::new("data/closed_loop");
+            let publish = courses.is_empty() && out == Path::new("results/closed_loop");
             if courses.is_empty() {
                 courses = (1..=10)
                     .map(|i| PathBuf::from(format!("courses/course_{i}.yaml")))

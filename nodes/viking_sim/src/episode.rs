@@ -36,6 +36,8 @@ pub struct Episode {
     recorder: EpisodeRecorder<Arc<Referee>>,
     true_cost: Grid<f32>,
     report_dir: PathBuf,
+    /// The report's track keeps a pose every this many seconds (0: every pose).
+    report_every_s: f64,
     written: bool,
     /// The graph's cost map against the truth, every [`AGREEMENT_PERIOD_S`] of episode time.
     agreement: Vec<Agreement>,
@@ -56,6 +58,7 @@ impl Episode {
         course: &Course,
         world: Arc<World>,
         report_dir: &Path,
+        report_every_s: f64,
     ) -> Result<Self, EpisodeError> {
         let cost = true_cost(&world, course.lethal_slope_rad());
         let referee = Referee::new(course, &cost, ProtocolParams::default()).map_err(|e| {
@@ -69,6 +72,7 @@ impl Episode {
             recorder: EpisodeRecorder::new(Arc::new(referee), "viking_sim"),
             true_cost: cost,
             report_dir: report_dir.to_owned(),
+            report_every_s,
             written: false,
             agreement: Vec::new(),
             answer_latency_s: Vec::new(),
@@ -90,10 +94,15 @@ impl Episode {
     }
 
     pub fn report(&self) -> EpisodeReport {
-        EpisodeReport {
+        let report = EpisodeReport {
             costmap_agreement: self.agreement.clone(),
             answer_latency: Latency::of(&self.answer_latency_s),
             ..self.recorder.report()
+        };
+        if self.report_every_s > 0.0 {
+            report.thinned(self.report_every_s)
+        } else {
+            report
         }
     }
 

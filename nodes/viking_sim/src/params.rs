@@ -28,6 +28,9 @@ pub struct SimParams {
     pub noise_seed: i64,
     /// Where a course's episode report (`<course>.json`, `<course>.png`) is written.
     pub report_dir: String,
+    /// The report keeps a pose of the track every this many seconds of simulation time (0: every pose, at
+    /// odom_hz); the closed-loop table keeps its drives in git at 0.5 s.
+    pub report_every_s: f64,
     /// End the node when a course's episode is over (a launch with `on_exit: shutdown` then ends too).
     pub exit_after_episode: bool,
     /// Evaluation only (the closed loop's oracle rows): with each LiDAR scan, the true cost around the vehicle
@@ -52,6 +55,7 @@ impl Default for SimParams {
             lockstep_timeout_s: 10.0,
             noise_seed: 1,
             report_dir: "episodes".into(),
+            report_every_s: 0.0,
             exit_after_episode: true,
             true_costmap: false,
         }
@@ -112,6 +116,11 @@ impl NodeParams for SimParams {
             "a time in (0, 3600] s",
         )?;
         ensure(
+            (0.0..=60.0).contains(&self.report_every_s),
+            "report_every_s",
+            "0 (every pose) or an interval in (0, 60] s",
+        )?;
+        ensure(
             self.world_seed >= 0 && self.noise_seed >= 0,
             "world_seed",
             "seeds >= 0",
@@ -158,6 +167,20 @@ mod tests {
                 SimParams {
                     time_mode: "fast".into(),
                     speed_factor: 1e-300,
+                    ..Default::default()
+                },
+            ),
+            (
+                "report_every_s",
+                SimParams {
+                    report_every_s: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "report_every_s",
+                SimParams {
+                    report_every_s: -0.5,
                     ..Default::default()
                 },
             ),

@@ -134,6 +134,7 @@ impl Sim {
                     course,
                     scenario.world.clone(),
                     std::path::Path::new(&params.report_dir),
+                    params.report_every_s,
                 )?),
                 None => None,
             },
