@@ -2,12 +2,15 @@
 //! hears every standard-typed topic the graph publishes with the QoS the README documents, and reads every
 //! node's parameters through rclpy's own parameter client — each value as `params/<node>.yaml` gives it where the
 //! launch does not override it, each with its type — and a change to a node that reads its parameters at start
-//! is refused with the reason.
+//! is refused with the reason. And the other way: rclpy's odometry, goal and camera frames drive
+//! frontier_selector and radio_features.
 
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use farsight_graph_tests::LaunchedGraph;
+use std::process::{Command, Stdio};
+
+use farsight_graph_tests::{LaunchedGraph, StopOnDrop, bin};
 use farsight_node::params::read_param_file;
 use ros2_client::ParameterValue;
 use serde_json::{Value, json};
@@ -199,4 +202,81 @@ fn rclpy_hears_every_standard_topic_and_reads_every_nodes_parameters() {
         "{refused}"
     );
     assert_eq!(refused["value_after"], json!(1.0), "{refused}");
+}
+
+#[test]
+fn rclpy_odometry_goal_and_camera_frames_drive_the_nodes() {
+    farsight_testkit::isolated_dds_domain();
+    let root = farsight_testkit::repo_root();
+    let start = |node: &str| {
+        StopOnDrop(
+            Command::new(bin(node))
+                .current_dir(&root)
+                .args([
+                    "--ros-args",
+                    "--params-file",
+                    &format!("params/{node}.yaml"),
+                ])
+                .env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library())
+                .stdout(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    };
+    let _selector = start("frontier_selector");
+    let _features = start("radio_features");
+    let (x, y, yaw) = (10.0_f64, 5.0_f64, 0.7_f64);
+    let goal = (60.0_f64, 40.0_f64);
+    let mut peer = farsight_testkit::peer("rclpy_inputs.py");
+    peer.args(["--seconds", "15", "--pose"])
+        .args([x, y, yaw].map(|v| v.to_string()))
+        .arg("--goal")
+        .args([goal.0, goal.1].map(|v| v.to_string()));
+    let out: Value = serde_json::from_slice(&farsight_testkit::run_ok(&mut peer).stdout).unwrap();
+    eprintln!("rclpy got: {out}");
+
+    // No heading scores: the waypoint lies along the goal heading from the pose rclpy published.
+    let waypoint = &out["waypoint"];
+    assert_eq!(waypoint["frame_id"], "odom", "{out}");
+    let (wx, wy) = (
+        waypoint["x"].as_f64().unwrap(),
+        waypoint["y"].as_f64().unwrap(),
+    );
+    let bearing = (wy - y).atan2(wx - x);
+    let to_goal = (goal.1 - y).atan2(goal.0 - x);
+    assert!(
+        (bearing - to_goal).abs() < 0.02,
+        "waypoint ({wx:.2}, {wy:.2}) from ({x}, {y}) at {bearing:.3} rad, the goal at {to_goal:.3} rad"
+    );
+
+    let status = |name: &str| {
+        out["diagnostics"]
+            .get(name)
+            .unwrap_or_else(|| panic!("no /diagnostics status `{name}`: {out}"))
+    };
+    let count = |name: &str, key: &str| -> u64 {
+        status(name)["values"][key]
+            .as_str()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    // 5 frames a second for 15 s, less the model's start; a debug build beside other tests makes a FeatureMap
+    // in about a second and drops the frames that wait meanwhile (`dropped_stale`).
+    assert!(
+        count("/radio_features: input /camera/image_raw", "received") >= 20,
+        "{out}"
+    );
+    assert!(
+        count("/radio_features: output /radio/features", "sent") >= 3,
+        "{out}"
+    );
+    assert_eq!(
+        count("/radio_features: input /camera/image_raw", "undecodable"),
+        0
+    );
+    assert!(
+        count("/frontier_selector: input /odom", "received") >= 100,
+        "{out}"
+    );
 }
