@@ -17,6 +17,43 @@ use serde_json::{Value, json};
 
 const COURSE: &str = "courses/course_1.yaml";
 
+/// The README's rclpy snippet ("For rclpy users"), started as a user would paste it; its output is unbuffered so
+/// that what it printed before it is stopped is there.
+fn start_readme_snippet() -> std::process::Child {
+    let readme = std::fs::read_to_string(farsight_testkit::repo_root().join("README.md")).unwrap();
+    let section = &readme[readme
+        .find("### For rclpy users")
+        .expect("the README's rclpy section")..];
+    let code = &section[section.find("```python\n").expect("its python block") + 10..];
+    let code = &code[..code.find("```").expect("the block's end")];
+    farsight_testkit::python_with_ros()
+        .arg("-c")
+        .arg(code)
+        .env("PYTHONUNBUFFERED", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Stops the snippet and checks that it printed the model id and a finite mean for some FeatureMaps.
+fn readme_snippet_printed_features(mut snippet: std::process::Child) {
+    snippet.kill().unwrap();
+    let output = snippet.wait_with_output().unwrap();
+    let printed = String::from_utf8_lossy(&output.stdout);
+    let lines: Vec<&str> = printed.lines().collect();
+    assert!(
+        !lines.is_empty(),
+        "the README's rclpy snippet printed nothing; it said:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for line in lines {
+        let (model, mean) = line.split_once(' ').unwrap_or_else(|| panic!("{line:?}"));
+        assert_eq!(model, "dinov2_vits14", "{line:?}");
+        assert!(mean.parse::<f32>().unwrap().is_finite(), "{line:?}");
+    }
+}
+
 /// A parameter value as rclpy's JSON shows it.
 fn as_json(value: &ParameterValue) -> Value {
     match value {
@@ -100,12 +137,13 @@ fn launched_parameters() -> Vec<Launched> {
 }
 
 #[test]
-fn rclpy_hears_every_standard_topic_and_reads_every_nodes_parameters() {
+fn rclpy_hears_every_topic_runs_the_readme_snippet_and_reads_every_nodes_parameters() {
     farsight_testkit::isolated_dds_domain();
     let nodes = launched_parameters();
     let names: Vec<&str> = nodes.iter().map(|n| n.fqn.as_str()).collect();
     assert!(names.contains(&"/mppi_controller"), "{names:?}");
     let _graph = LaunchedGraph::start(COURSE, &[]);
+    let snippet = start_readme_snippet();
     let mut peer = farsight_testkit::peer("rclpy_graph.py");
     peer.args([
         "--seconds",
@@ -116,6 +154,7 @@ fn rclpy_hears_every_standard_topic_and_reads_every_nodes_parameters() {
     .arg("--nodes")
     .args(&names);
     let out: Value = serde_json::from_slice(&farsight_testkit::run_ok(&mut peer).stdout).unwrap();
+    readme_snippet_printed_features(snippet);
 
     let topics = &out["topics"];
     eprintln!("rclpy heard: {topics}");
@@ -164,6 +203,27 @@ fn rclpy_hears_every_standard_topic_and_reads_every_nodes_parameters() {
     assert_eq!(newest("/frontier/waypoint")["frame_id"], "odom");
     assert_eq!(newest("/mppi/path")["frame_id"], "odom");
     assert!(newest("/gps/fix")["latitude"].as_f64().unwrap().is_finite());
+    // farsight_msgs, built for rclpy from msgs/ by `cargo xtask setup`. The launch's VFM input is 224×126.
+    let features = newest("/radio/features");
+    assert_eq!(features["model_id"], "dinov2_vits14");
+    assert_eq!(features["shape"], json!([384, 9, 16]), "{features}");
+    assert_eq!(features["finite"], true);
+    assert!(features["std"].as_f64().unwrap() > 0.0, "{features}");
+    for topic in ["/affordance/heading_scores", "/frontier/values"] {
+        let scores = newest(topic);
+        assert_eq!(scores["frame_id"], "base_link", "{topic}: {scores}");
+        assert!(scores["in_view"].as_u64().unwrap() > 0, "{topic}: {scores}");
+        assert!(scores["bins"].as_u64().unwrap() >= scores["in_view"].as_u64().unwrap());
+    }
+    let costmap = newest("/salon/costmap");
+    assert_eq!(costmap["frame_id"], "odom");
+    assert_eq!(costmap["cells"], json!(200 * 200), "{costmap}");
+    assert!(costmap["known"].as_u64().unwrap() > 0, "{costmap}");
+    let (lo, hi) = (
+        costmap["min"].as_f64().unwrap(),
+        costmap["max"].as_f64().unwrap(),
+    );
+    assert!((0.0..=hi).contains(&lo) && hi <= 1.0, "{costmap}");
 
     for Launched {
         fqn,
@@ -208,7 +268,7 @@ fn rclpy_hears_every_standard_topic_and_reads_every_nodes_parameters() {
 fn rclpy_odometry_goal_and_camera_frames_drive_the_nodes() {
     farsight_testkit::isolated_dds_domain();
     let root = farsight_testkit::repo_root();
-    let start = |node: &str| {
+    let start = |node: &str, args: &[&str]| {
         StopOnDrop(
             Command::new(bin(node))
                 .current_dir(&root)
@@ -217,14 +277,17 @@ fn rclpy_odometry_goal_and_camera_frames_drive_the_nodes() {
                     "--params-file",
                     &format!("params/{node}.yaml"),
                 ])
+                .args(args)
                 .env("ORT_DYLIB_PATH", farsight_testkit::onnxruntime_library())
                 .stdout(Stdio::null())
                 .spawn()
                 .unwrap(),
         )
     };
-    let _selector = start("frontier_selector");
-    let _features = start("radio_features");
+    let _selector = start("frontier_selector", &[]);
+    // Half-precision features (`data_f16`), the other branch of the README's snippet.
+    let _features = start("radio_features", &["-p", "half:=true"]);
+    let snippet = start_readme_snippet();
     let (x, y, yaw) = (10.0_f64, 5.0_f64, 0.7_f64);
     let goal = (60.0_f64, 40.0_f64);
     let mut peer = farsight_testkit::peer("rclpy_inputs.py");
@@ -234,6 +297,14 @@ fn rclpy_odometry_goal_and_camera_frames_drive_the_nodes() {
         .args([goal.0, goal.1].map(|v| v.to_string()));
     let out: Value = serde_json::from_slice(&farsight_testkit::run_ok(&mut peer).stdout).unwrap();
     eprintln!("rclpy got: {out}");
+    readme_snippet_printed_features(snippet);
+    let features = &out["features"];
+    assert_eq!(features["encoding"], 1, "FLOAT16: {features}");
+    // params/radio_features.yaml: 448×252 input, 14 px patches.
+    assert_eq!(features["shape"], json!([384, 18, 32]), "{features}");
+    assert_eq!(features["finite"], true);
+    assert!(features["std"].as_f64().unwrap() > 0.0, "{features}");
+    assert_eq!(features["camera_info_width"], 448, "{features}");
 
     // No heading scores: the waypoint lies along the goal heading from the pose rclpy published.
     let waypoint = &out["waypoint"];

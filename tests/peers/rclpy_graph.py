@@ -1,5 +1,6 @@
 """A ROS 2 user's tool against the running graph: rclpy on rmw_fastrtps_cpp (Jazzy's default) subscribes to every
-standard-typed topic the graph publishes with the QoS the README documents, and reads every node's parameters
+standard-typed topic the graph publishes, and to farsight_msgs' (built for rclpy by `cargo xtask setup`), with
+the QoS the README documents, and reads every node's parameters
 through rclpy's own parameter client (list, get, describe), then tries a change that a node must refuse.
 
 Arguments: --seconds (how long to listen), --nodes (fully qualified names), --refuse NODE:NAME=VALUE (a set that
@@ -8,28 +9,52 @@ its parameters (name → value and type as rclpy reads them); the refused set's 
 
 import argparse
 import json
-import os
 import time
 
-# Before rclpy loads Fast DDS: socket buffers for the images and clouds (see the file).
-os.environ.setdefault(
-    "FASTRTPS_DEFAULT_PROFILES_FILE",
-    os.path.join(os.path.dirname(os.path.abspath(__file__)), "fastdds_large_messages.xml"),
-)
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseStamped  # noqa: E402
-from nav_msgs.msg import OccupancyGrid, Odometry, Path  # noqa: E402
-from rcl_interfaces.msg import ParameterType  # noqa: E402
-from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
-from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import CameraInfo, Image, Imu, NavSatFix, PointCloud2  # noqa: E402
+import rclpy
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from farsight_msgs.msg import CostMap, FeatureMap, HeadingScores
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, Imu, NavSatFix, PointCloud2
 
 RELIABLE_LAST_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 BEST_EFFORT_LAST_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+def feature_values(m):
+    """A FeatureMap's values as the README's rclpy snippet decodes them."""
+    values = np.asarray(m.data, np.float32) if m.encoding == FeatureMap.ENCODING_FLOAT32 \
+        else np.asarray(m.data_f16, np.uint16).view(np.float16).astype(np.float32)
+    return values.reshape(m.channels, m.height, m.width)
+
+
+def features(m):
+    values = feature_values(m)
+    return {"frame_id": m.header.frame_id, "model_id": m.model_id, "encoding": m.encoding,
+            "shape": list(values.shape), "finite": bool(np.isfinite(values).all()),
+            "std": float(values.std()), "camera_info_width": m.camera_info.width}
+
+
+def heading_scores(m):
+    scores = np.asarray(m.scores, np.float32)
+    return {"frame_id": m.header.frame_id, "bins": len(scores), "angle_min": m.angle_min,
+            "angle_increment": m.angle_increment, "in_view": int(np.isfinite(scores).sum()),
+            "max": float(np.nanmax(scores)) if np.isfinite(scores).any() else None}
+
+
+def cost_map(m):
+    cost = np.asarray(m.cost, np.float32)
+    known = cost[np.isfinite(cost)]
+    return {"frame_id": m.header.frame_id, "width": m.info.width, "height": m.info.height,
+            "cells": len(cost), "known": len(known), "min": float(known.min()) if len(known) else None,
+            "max": float(known.max()) if len(known) else None}
+
 
 # topic: (type, QoS as the README's topic table gives it, fields of the newest message to report)
 TOPICS = {
@@ -60,6 +85,10 @@ TOPICS = {
                                                "x": m.pose.position.x, "y": m.pose.position.y}),
     "/diagnostics": (DiagnosticArray, 10, lambda m: {"names": sorted(s.name for s in m.status)}),
     "/clock": (Clock, BEST_EFFORT_LAST_1, lambda m: {"sec": m.clock.sec}),
+    "/radio/features": (FeatureMap, qos_profile_sensor_data, features),
+    "/affordance/heading_scores": (HeadingScores, 10, heading_scores),
+    "/frontier/values": (HeadingScores, RELIABLE_LAST_1, heading_scores),
+    "/salon/costmap": (CostMap, qos_profile_sensor_data, cost_map),
 }
 
 TYPE_NAMES = {

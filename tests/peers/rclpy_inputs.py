@@ -1,29 +1,26 @@
 """A ROS 2 user's driver and camera against the nodes: rclpy on rmw_fastrtps_cpp publishes the graph's
 standard-typed inputs — odometry (20 Hz), a goal (1 Hz) and camera frames with their CameraInfo (5 Hz) — with
-the QoS the README documents, for --seconds, and listens to /frontier/waypoint and /diagnostics.
+the QoS the README documents, for --seconds, and listens to /frontier/waypoint, /radio/features and
+/diagnostics.
 
-Prints one JSON object: the newest waypoint (frame, x, y) and how many came, and the newest /diagnostics status
-per name (level, message, values)."""
+Prints one JSON object: the newest waypoint (frame, x, y) and how many came, the newest FeatureMap decoded as the
+README's snippet does, and the newest /diagnostics status per name (level, message, values)."""
 
 import argparse
 import json
 import math
-import os
 import time
 
-# Before rclpy loads Fast DDS: socket buffers for the camera frames (see the file).
-os.environ.setdefault(
-    "FASTRTPS_DEFAULT_PROFILES_FILE",
-    os.path.join(os.path.dirname(os.path.abspath(__file__)), "fastdds_large_messages.xml"),
-)
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from farsight_msgs.msg import FeatureMap
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
 
-import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseStamped  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
-from sensor_msgs.msg import CameraInfo, Image  # noqa: E402
+from rclpy_graph import features
 
 WIDTH, HEIGHT = 512, 272
 
@@ -42,7 +39,10 @@ def main():
     image_pub = node.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
     info_pub = node.create_publisher(CameraInfo, "/camera/camera_info", qos_profile_sensor_data)
 
-    out = {"waypoints": 0, "waypoint": None, "diagnostics": {}}
+    out = {"waypoints": 0, "waypoint": None, "features": None, "diagnostics": {}}
+
+    def on_features(msg):
+        out["features"] = features(msg)
 
     def on_waypoint(msg):
         out["waypoints"] += 1
@@ -59,6 +59,7 @@ def main():
     node.create_subscription(PoseStamped, "/frontier/waypoint", on_waypoint,
                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+    node.create_subscription(FeatureMap, "/radio/features", on_features, qos_profile_sensor_data)
 
     x, y, yaw = args.pose
     rng = np.random.default_rng(0)

@@ -72,12 +72,45 @@ pub fn python() -> PathBuf {
 }
 
 /// A Python peer script from `tests/peers/`, ready to run with the venv's interpreter. Tests run side by side,
-/// so the peer's BLAS gets one thread (spinning threads made the peers several times slower).
+/// so the peer's BLAS gets one thread (spinning threads made the peers several times slower). farsight_msgs for
+/// rclpy (built by `cargo xtask setup` into `.cache/farsight_msgs`) is on its paths.
 pub fn peer(script: &str) -> Command {
-    let mut command = Command::new(python());
+    let mut command = python_with_ros();
+    command.arg(repo_root().join("tests/peers").join(script));
     command
-        .arg(repo_root().join("tests/peers").join(script))
-        .env("OPENBLAS_NUM_THREADS", "1");
+}
+
+/// The venv's interpreter with farsight_msgs for rclpy on its paths, as [`peer`] runs it, for a script that is
+/// not a peer (the README's rclpy snippet). Fast DDS gets `tests/peers/fastdds_large_messages.xml`: with its
+/// default socket buffers an rclpy subscriber drops most images, clouds and FeatureMaps.
+pub fn python_with_ros() -> Command {
+    let mut command = Command::new(python());
+    command.env("OPENBLAS_NUM_THREADS", "1").env(
+        "FASTRTPS_DEFAULT_PROFILES_FILE",
+        repo_root().join("tests/peers/fastdds_large_messages.xml"),
+    );
+    let msgs = repo_root().join(".cache/farsight_msgs");
+    let venv = python()
+        .parent()
+        .and_then(|bin| bin.parent())
+        .map(Path::to_owned)
+        .unwrap_or_default();
+    let site_packages = std::fs::read_dir(msgs.join("lib"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path().join("site-packages"))
+        .find(|p| p.is_dir());
+    if let Some(site_packages) = site_packages {
+        let joined = |a: &Path, b: &Path| format!("{}:{}", a.display(), b.display());
+        command
+            .env("PYTHONPATH", site_packages)
+            .env(
+                "LD_LIBRARY_PATH",
+                joined(&msgs.join("lib"), &venv.join("lib")),
+            )
+            .env("AMENT_PREFIX_PATH", joined(&msgs, &venv));
+    }
     command
 }
 

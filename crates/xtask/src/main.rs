@@ -13,6 +13,7 @@ mod closed_loop;
 mod dataset;
 mod fuzz;
 mod latency;
+mod rclpy_msgs;
 
 #[derive(Parser)]
 #[command(about = "farsight project tasks")]
@@ -343,6 +344,7 @@ fn setup_system_tools() -> Result<()> {
 fn setup() -> Result<PathBuf> {
     setup_system_tools()?;
     setup_venv()?;
+    rclpy_msgs::setup()?;
     raise_socket_buffers();
     setup_model()?;
     setup_decoder()?;
