@@ -5,6 +5,10 @@ launch:
     name: rate_hz
     default: "10.0"
     description: FeatureMap publish rate [Hz]
+- arg:
+    name: listener_hang_after
+    default: "0"
+    description: fault injection for tests — the listener's core hangs after this many FeatureMaps (0 never)
 - node:
     pkg: farsight_demo
     exec: featuremap_talker
@@ -28,6 +32,8 @@ launch:
     respawn_delay: 1.0
     param:
     - from: params/featuremap_listener.yaml
+    - name: hang_after
+      value: $(var listener_hang_after)
     remap:
     - from: features
       to: /radio/features

@@ -1,4 +1,5 @@
-# featuremap_listener: logs each FeatureMap it receives; it has no parameters of its own.
+# featuremap_listener: logs each FeatureMap it receives.
 /**/listener:
   ros__parameters:
     use_sim_time: false
+    hang_after: 0   # fault injection for tests: the core hangs after this many FeatureMaps (0 never)

@@ -1,5 +1,6 @@
 //! The launcher runs the two-node demo spec over real DDS: traffic flows, a `kill -9`ed node comes back and
-//! traffic resumes, and SIGINT stops everything cleanly with no process left behind.
+//! traffic resumes, and SIGINT stops everything cleanly with no process left behind; a node whose core hangs
+//! while its DDS lives on ends itself and is restarted.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -85,18 +86,14 @@ fn frame_number(line: &str) -> Option<f64> {
         .ok()
 }
 
-#[test]
-fn demo_spec_survives_kill_9_and_stops_on_sigint() {
-    farsight_testkit::isolated_dds_domain();
+/// The demo spec under the launcher with `args`, and every line the launch prints.
+fn launch_demo(args: &[&str]) -> (std::process::Child, mpsc::Receiver<String>) {
     let bin = bin_dir();
     let mut launcher = Command::new(bin.join("farsight"))
         .current_dir(farsight_testkit::repo_root())
-        .args([
-            "launch",
-            "launch_specs/feature_demo.launch.yaml",
-            "rate_hz:=20.0",
-            "--bin-dir",
-        ])
+        .args(["launch", "launch_specs/feature_demo.launch.yaml"])
+        .args(args)
+        .arg("--bin-dir")
         .arg(&bin)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -115,6 +112,13 @@ fn demo_spec_survives_kill_9_and_stops_on_sigint() {
                 .for_each(|l| drop(tx.send(l)))
         });
     }
+    (launcher, lines)
+}
+
+#[test]
+fn demo_spec_survives_kill_9_and_stops_on_sigint() {
+    farsight_testkit::isolated_dds_domain();
+    let (mut launcher, lines) = launch_demo(&["rate_hz:=20.0"]);
     let launcher_pid = launcher.id();
     let is_frame = |l: &str| l.contains("[listener]") && frame_number(l).is_some();
 
@@ -177,4 +181,53 @@ fn demo_spec_survives_kill_9_and_stops_on_sigint() {
         assert!(!alive(pid), "node process {pid} outlived the launcher");
     }
     println!("stopped cleanly in {:?}", stopped.elapsed());
+}
+
+/// The listener's core hangs after 20 FeatureMaps while its DDS participant, heartbeat and /diagnostics live
+/// on (before, nothing noticed). Its self-check ends it once one input has kept the core busy for
+/// `STUCK_WORK_DEADLINE`, the launcher respawns it, and the new process receives again.
+#[test]
+fn a_node_whose_core_hangs_ends_itself_and_is_restarted() {
+    farsight_testkit::isolated_dds_domain();
+    let (mut launcher, lines) = launch_demo(&["rate_hz:=20.0", "listener_hang_after:=20"]);
+    let launcher_pid = launcher.id();
+    let hung = expect_line(
+        &lines,
+        Duration::from_secs(30),
+        "the listener hanging",
+        |l| l.contains("[listener]") && l.contains("hanging after 20"),
+    );
+    let hung_at = Instant::now();
+    println!("{hung}");
+    let listener = children_named(launcher_pid, "featuremap_listener");
+    assert_eq!(listener.len(), 1);
+    let deadline = farsight_node::STUCK_WORK_DEADLINE;
+    let ended = expect_line(
+        &lines,
+        deadline + Duration::from_secs(10),
+        "the listener ending itself",
+        |l| l.contains("[listener]") && l.contains("its core has been busy"),
+    );
+    let after = hung_at.elapsed();
+    println!("{ended} ({after:?} after it hung)");
+    assert!(
+        after >= deadline - Duration::from_millis(500)
+            && after <= deadline + Duration::from_secs(3),
+        "ended {after:?} after hanging, the deadline is {deadline:?}"
+    );
+    let resumed = expect_line(
+        &lines,
+        Duration::from_secs(30),
+        "FeatureMaps at the respawned listener",
+        |l| l.contains("[listener]") && frame_number(l).is_some(),
+    );
+    println!("resumed: {resumed}");
+    let respawned = children_named(launcher_pid, "featuremap_listener");
+    assert_eq!(respawned.len(), 1);
+    assert_ne!(respawned, listener, "a new process");
+    Command::new("kill")
+        .args(["-INT", &launcher_pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(launcher.wait().unwrap().success());
 }

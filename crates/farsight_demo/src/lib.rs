@@ -5,6 +5,20 @@ use farsight_msgs::{FeatureMap, std_msgs::msg::Header};
 use farsight_node::{Invalid, NodeParams, ensure};
 use serde::{Deserialize, Serialize};
 
+/// Parameters of `featuremap_listener`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ListenerParams {
+    /// Fault injection for the graph tests: after this many FeatureMaps the listener's core hangs for good
+    /// (a stand-in for a deadlock or an endless loop) while its DDS and the rest of the node live on; 0 never.
+    pub hang_after: i64,
+}
+
+impl NodeParams for ListenerParams {
+    fn validate(&self) -> Result<(), Invalid> {
+        ensure(self.hang_after >= 0, "hang_after", "0 (never) or a count")
+    }
+}
+
 /// Parameters of `featuremap_talker`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TalkerParams {

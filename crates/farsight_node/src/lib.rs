@@ -175,6 +175,8 @@ pub struct Shell<P: NodeParams> {
     context: Context,
     /// The newest `/clock` [ns] (0 before the first), which `now_ns` reads when `use_sim_time` is true.
     sim_time_ns: Arc<AtomicI64>,
+    /// Since when the node's core has been busy with one piece of work, watched by the self-check.
+    work: WorkWatch,
     /// Ends the self-check with the shell (a test process outlives its shells).
     _self_check: Option<SelfCheck>,
 }
@@ -287,6 +289,7 @@ impl<P: NodeParams> Shell<P> {
             remaps,
             context,
             sim_time_ns: Arc::new(AtomicI64::new(0)),
+            work: WorkWatch(Arc::new(AtomicI64::new(0))),
             _self_check: None,
         };
         shell.spawn_clock()?;
@@ -349,6 +352,13 @@ impl<P: NodeParams> Shell<P> {
         }
     }
 
+    /// The watch on the node's core: hold [`WorkWatch::busy`] while handling one input or one control step,
+    /// so that a core that never returns (a deadlock, an endless loop) while the rest of the node lives ends
+    /// the process after [`STUCK_WORK_DEADLINE`] and the launcher restarts it.
+    pub fn work(&self) -> WorkWatch {
+        self.work.clone()
+    }
+
     /// A header stamped now.
     pub fn header(&self, frame_id: &str) -> Header {
         let ns = self.now_ns();
@@ -364,7 +374,8 @@ impl<P: NodeParams> Shell<P> {
     /// leaves the process alive and deaf, which the launcher cannot see. A plain thread, so that a wedged
     /// runtime cannot stop it either, ends the process (respawned as after a panic) once nothing has been
     /// heard for [`SELF_CHECK_DEADLINE`], counted from the first heartbeat heard (a slow start is not a
-    /// hang).
+    /// hang). The same thread ends a node whose core has been busy with one piece of work for longer than
+    /// [`STUCK_WORK_DEADLINE`] (see [`Shell::work`]): then DDS and the heartbeat still work, but the node does not.
     fn spawn_self_check(&mut self) -> Result<SelfCheck, ShellError> {
         use farsight_msgs::std_msgs::msg::String as Text;
         let topic = format!("{}/_alive", self.node.fully_qualified_name());
@@ -388,23 +399,37 @@ impl<P: NodeParams> Shell<P> {
             }
         });
         let node = self.node.fully_qualified_name();
+        let busy_since = self.work.0.clone();
         let watching = Arc::new(AtomicBool::new(true));
         let still_watching = watching.clone();
+        let exit = move |why: String| {
+            eprintln!("{node}: {why}; exiting with {PANIC_EXIT_CODE} so that it is restarted");
+            if let Some(last_words) = LAST_WORDS.get() {
+                last_words();
+            }
+            std::process::exit(PANIC_EXIT_CODE);
+        };
         std::thread::Builder::new()
             .name("self-check".into())
             .spawn(move || {
                 while still_watching.load(Ordering::SeqCst) {
-                    std::thread::sleep(Duration::from_secs(1));
+                    std::thread::sleep(Duration::from_millis(500));
+                    let now = system_now_ns();
                     let last = heard.load(Ordering::SeqCst);
-                    let silent_ns = system_now_ns() - last;
-                    if last > 0 && silent_ns > SELF_CHECK_DEADLINE.as_nanos() as i64 {
-                        eprintln!(
-                            "{node}: its DDS participant has not heard its own heartbeat for {:.1} s (its \
-                             event loop died, or the node is wedged); exiting with {PANIC_EXIT_CODE} so that \
-                             it is restarted",
-                            silent_ns as f64 * 1e-9
-                        );
-                        std::process::exit(PANIC_EXIT_CODE);
+                    if last > 0 && now - last > SELF_CHECK_DEADLINE.as_nanos() as i64 {
+                        exit(format!(
+                            "its DDS participant has not heard its own heartbeat for {:.1} s (its event loop \
+                             died, or the node is wedged)",
+                            (now - last) as f64 * 1e-9
+                        ));
+                    }
+                    let since = busy_since.load(Ordering::SeqCst);
+                    if since > 0 && now - since > STUCK_WORK_DEADLINE.as_nanos() as i64 {
+                        exit(format!(
+                            "its core has been busy with one input for {:.1} s (stuck: a deadlock or an \
+                             endless loop)",
+                            (now - since) as f64 * 1e-9
+                        ));
                     }
                 }
             })
@@ -571,6 +596,39 @@ where
 /// `Shell::spawn_self_check`). Not a stop deadline — mppi_controller's input deadlines (≤ 2 s) stop the
 /// vehicle first — but the time until a deaf node is restarted.
 pub const SELF_CHECK_DEADLINE: Duration = Duration::from_secs(10);
+
+/// How long a node's core may be busy with one piece of work (see `Shell::work`) before the node ends itself to
+/// be restarted. Far above any real one (radio_features' VFM in a debug build: ~1 s a frame); like the
+/// self-check, not a stop deadline: the inputs' deadlines downstream stop the vehicle first.
+pub const STUCK_WORK_DEADLINE: Duration = Duration::from_secs(10);
+
+/// Watches a node's core (see `Shell::work`); clones watch the same core.
+#[derive(Clone)]
+pub struct WorkWatch(Arc<AtomicI64>);
+
+impl WorkWatch {
+    /// The core is busy until the guard drops. Not nested: one piece of work at a time.
+    pub fn busy(&self) -> Busy {
+        self.0.store(system_now_ns(), Ordering::SeqCst);
+        Busy(self.0.clone())
+    }
+
+    /// Runs one piece of the core's work, watched, on this worker thread (`block_in_place`: the runtime's other
+    /// tasks — DDS readers, /diagnostics — move to the other workers meanwhile).
+    pub fn blocking<R>(&self, work: impl FnOnce() -> R) -> R {
+        let _busy = self.busy();
+        tokio::task::block_in_place(work)
+    }
+}
+
+/// While it lives, the core counts as busy with one piece of work.
+pub struct Busy(Arc<AtomicI64>);
+
+impl Drop for Busy {
+    fn drop(&mut self) {
+        self.0.store(0, Ordering::SeqCst);
+    }
+}
 
 /// Exit code of a node that panicked (Rust's own): the launcher respawns it, as it does not a node that
 /// refused its configuration (2).

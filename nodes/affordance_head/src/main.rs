@@ -76,6 +76,7 @@ fn main() -> std::process::ExitCode {
     farsight_node::run(
         "affordance_head",
         |mut shell: Shell<HeadParams>| async move {
+            let work = shell.work();
             let params = shell.params.borrow().clone();
             let decoder = tokio::task::block_in_place(|| {
                 OrtDecoder::load(
@@ -153,7 +154,7 @@ fn main() -> std::process::ExitCode {
                     continue;
                 };
                 let started = Instant::now();
-                match tokio::task::block_in_place(|| head.on_features(&map)) {
+                match work.blocking(|| head.on_features(&map)) {
                     Ok(out) => {
                         last_problem.clear();
                         if let Err(e) = scores.async_publish(out.scores).await {

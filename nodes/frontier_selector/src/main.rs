@@ -76,6 +76,7 @@ async fn live(
         d.watch_input(&odom_topic, ODOM_MAX_AGE_NS);
     }
 
+    let work = shell.work();
     // The latest decision (frontier or fallback, and why), published once a second.
     let node = shell.node.fully_qualified_name();
     let decision = Arc::new(Mutex::new(waiting_status(&node)));
@@ -130,7 +131,8 @@ async fn live(
         tokio::select! {
             Some(sample) = scores.next() => {
                 if let Some(msg) = farsight_node::received(&shell.diagnostics, &scores_topic, sample) {
-                    problems.outcome(&scores_topic, core.on_scores(&msg));
+                    let outcome = { let _busy = work.busy(); core.on_scores(&msg) };
+                    problems.outcome(&scores_topic, outcome);
                 }
                 if let Some(out) = core.lockstep_output() {
                     publish(out).await;
@@ -154,7 +156,8 @@ async fn live(
             Some(sample) = odom.next() => {
                 let Some(msg) = farsight_node::received(&shell.diagnostics, &odom_topic, sample) else { continue };
                 let now = shell.now_ns();
-                match problems.outcome(&odom_topic, core.on_odometry(&msg, now)) {
+                let outcome = { let _busy = work.busy(); core.on_odometry(&msg, now) };
+                match problems.outcome(&odom_topic, outcome) {
                     Some(Some(out)) => publish(out).await,
                     Some(None) if !core.has_goal() && !told_no_goal => {
                         told_no_goal = true;

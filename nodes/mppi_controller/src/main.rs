@@ -68,6 +68,7 @@ fn main() -> std::process::ExitCode {
     farsight_node::run_with_shutdown(
         "mppi_controller",
         |mut shell: Shell<MppiParams>, mut shutdown| async move {
+            let work = shell.work();
             let params = shell.params.borrow().clone();
             let controller = Arc::new(Mutex::new(Controller::new(&params)));
             let odom = shell.subscription::<Odometry>(ODOM, qos::sensor_data())?;
@@ -174,7 +175,7 @@ fn main() -> std::process::ExitCode {
                 }
                 let (now, wall) = (shell.now_ns(), system_now_ns());
                 latest_now.store(now, Ordering::SeqCst);
-                let (out, status) = tokio::task::block_in_place(|| {
+                let (out, status) = work.blocking(|| {
                     let mut c = controller.lock().expect("controller");
                     let out = if params.lockstep {
                         c.answer(wall)

@@ -26,6 +26,7 @@ fn main() -> std::process::ExitCode {
     farsight_node::run(
         "oracle_frontiers",
         |mut shell: Shell<OracleParams>| async move {
+            let work = shell.work();
             let params = shell.params.borrow().clone();
             let started = Instant::now();
             let truth =
@@ -75,7 +76,7 @@ fn main() -> std::process::ExitCode {
                 }
                 // A frame is answered on its image or on the odometry that completes its pose.
                 let started = Instant::now();
-                match tokio::task::block_in_place(|| core.answer()) {
+                match work.blocking(|| core.answer()) {
                     Some(Ok(out)) => {
                         problems.clear(FRAMES);
                         tracing::debug!(

@@ -75,6 +75,7 @@ fn main() -> std::process::ExitCode {
     farsight_node::run(
         "radio_features",
         |mut shell: Shell<RadioParams>| async move {
+            let work = shell.work();
             let params = shell.params.borrow().clone();
             let mut core = tokio::task::block_in_place(|| RadioFeatures::new(params.clone()))?;
             tracing::info!(
@@ -158,7 +159,7 @@ fn main() -> std::process::ExitCode {
                                 core.on_camera_info(info);
                             }
                         }
-                        match tokio::task::block_in_place(|| core.process(&input)) {
+                        match work.blocking(|| core.process(&input)) {
                             Ok(done) => {
                                 problems.clear(FRAMES);
                                 match done.uncalibrated {

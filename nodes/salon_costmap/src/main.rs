@@ -147,6 +147,7 @@ fn main() -> std::process::ExitCode {
     farsight_node::run(
         "salon_costmap",
         |mut shell: Shell<SalonParams>| async move {
+            let work = shell.work();
             let params = shell.params.borrow().clone();
             let mut core = SalonCostmap::new(params.clone());
             let (tx, mut rx) = mpsc::channel::<Input>(256);
@@ -183,7 +184,7 @@ fn main() -> std::process::ExitCode {
                     return; // no pose yet: the map has no place in odom
                 }
                 let now = shell.now_ns();
-                let map = tokio::task::block_in_place(|| {
+                let map = work.blocking(|| {
                     core.update(now);
                     core.costmap()
                 });
