@@ -1,4 +1,5 @@
-//! `frontier_selector replay BAG -o OUT [--rate max|F] [--topics T ...] --ros-args ...`: the node's core over
+//! `frontier_selector replay BAG -o OUT [--rate max|F] [--topics T ...] [--goal X,Y | --goal-fix LAT,LON]
+//! --ros-args ...`: the node's core over
 //! a rosbag2 bag, without DDS. Messages go in log-time order and ROS time is the bag's log time. The output
 //! bag holds every input message (copied as recorded) plus `/frontier/values` and `/frontier/waypoint`, each
 //! logged at the log time of the odometry message that produced it. Parameters (`--params-file`, `-p`) and
@@ -7,6 +8,9 @@
 //! `--topics` names the input topics (as the bag names them) fed to the selector; every other topic is still
 //! copied to the output, so the output is always the whole input plus the outputs. Messages that the bag
 //! already holds on the output topics (a recorded live run) are left out, so the outputs are this run's only.
+//!
+//! `--goal` / `--goal-fix` give the selector a goal before the bag's first message, for bags recorded without
+//! one (a goal message in the bag replaces it when it comes, as live).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -44,6 +48,49 @@ struct Args {
     /// still copied to the output.
     #[arg(long, num_args = 1..)]
     topics: Vec<String>,
+    /// A goal at X,Y [m] in the map frame (`map_frame`), as from /goal_pose.
+    #[arg(long, value_name = "X,Y", value_parser = parse_pair, allow_hyphen_values = true)]
+    goal: Option<[f64; 2]>,
+    /// A GPS goal at LAT,LON [degrees], as from /goal_fix (placed through `enu_origin`).
+    #[arg(long, value_name = "LAT,LON", value_parser = parse_pair, allow_hyphen_values = true,
+          conflicts_with = "goal")]
+    goal_fix: Option<[f64; 2]>,
+}
+
+fn parse_pair(text: &str) -> Result<[f64; 2], String> {
+    let pair = text
+        .split_once(',')
+        .and_then(|(a, b)| Some([a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?]));
+    match pair {
+        Some(p) if p.iter().all(|v| v.is_finite()) => Ok(p),
+        _ => Err(format!("`{text}` is not two finite numbers A,B")),
+    }
+}
+
+/// The core, with the command line's goal if it gives one.
+fn selector(params: &SelectorParams, args: &Args) -> Result<FrontierSelector, String> {
+    let mut core = FrontierSelector::new(params);
+    if let Some([x, y]) = args.goal {
+        let mut goal = PoseStamped::default();
+        goal.header.frame_id = params.map_frame.clone();
+        goal.pose.position.x = x;
+        goal.pose.position.y = y;
+        goal.pose.orientation.w = 1.0;
+        core.on_goal_pose(&goal)
+            .map_err(|e| format!("--goal: {e}"))?;
+    }
+    if let Some([latitude, longitude]) = args.goal_fix {
+        let fix = NavSatFix {
+            latitude,
+            longitude,
+            // Unknown: the goal is placed at the ENU origin's altitude.
+            altitude: f64::NAN,
+            ..Default::default()
+        };
+        core.on_goal_fix(&fix)
+            .map_err(|e| format!("--goal-fix: {e}"))?;
+    }
+    Ok(core)
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -159,6 +206,7 @@ fn replay(ros: &RosArgs, args: Args) -> Result<(Counts, PathBuf), String> {
         args.topics.iter().map(String::as_str).collect()
     };
 
+    let core = selector(&params, &args)?;
     let mut writer = BagWriter::create(&args.output).map_err(|e| e.to_string())?;
     // As published live: qos::commands(), reliable and keep last 1.
     let commands = Qos {
@@ -176,7 +224,7 @@ fn replay(ros: &RosArgs, args: Args) -> Result<(Counts, PathBuf), String> {
         indicatif::ProgressBar::hidden()
     };
     let mut replayer = Replayer {
-        core: FrontierSelector::new(&params),
+        core,
         topics: &topics,
         fed: &fed,
         problems: Problems::default(),

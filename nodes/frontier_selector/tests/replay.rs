@@ -330,3 +330,80 @@ fn rate_paces_by_log_time() {
     let paced = started.elapsed().as_secs_f64();
     assert!(paced >= 1.987 / 4.0, "{paced} s");
 }
+
+/// A bag recorded without a goal: `--goal X,Y` gives the one the bag would have held, and the outputs are the
+/// same messages as from the bag that holds it from the start; `--goal-fix` at `enu_origin` puts it at the map's
+/// origin, as `--goal 0,0` does.
+#[test]
+fn a_goal_from_the_command_line_drives_a_bag_without_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let with_goal = tmp.path().join("with_goal");
+    let without_goal = tmp.path().join("without_goal");
+    common::write_drive(&with_goal, 4, 0);
+    // The goal would come after the bag's end: none.
+    common::write_drive(&without_goal, 4, 10);
+    let run = |input: &Path, name: &str, extra: &[&str]| {
+        let out = tmp.path().join(name);
+        let mut args = vec![s(input), "-o", s(&out)];
+        args.extend_from_slice(extra);
+        let stderr = replay_ok(&args);
+        (rosbags_read(&out, &[VALUES, WAYPOINT]), stderr)
+    };
+    let (from_bag, _) = run(&with_goal, "a", &[]);
+    let goal = common::goal(0).pose.position;
+    let goal_arg = format!("{},{}", goal.x, goal.y);
+    let (from_flag, stderr) = run(&without_goal, "b", &["--goal", &goal_arg]);
+    assert!(!stderr.contains("no goal yet"), "{stderr}");
+    let outputs = |read: &Value| read["messages"].as_array().unwrap().clone();
+    // Both bags hold the same odometry and scores at the same log times.
+    assert_eq!(outputs(&from_bag).len(), 2 * 4 * 10);
+    assert_eq!(outputs(&from_flag), outputs(&from_bag));
+    let (none, stderr) = run(&without_goal, "c", &[]);
+    assert!(stderr.contains("no goal yet"), "{stderr}");
+    assert!(outputs(&none).is_empty());
+
+    let params = SelectorParams::default();
+    let origin = format!(
+        "{},{}",
+        params.enu_origin.latitude_deg, params.enu_origin.longitude_deg
+    );
+    let (by_fix, _) = run(&without_goal, "d", &["--goal-fix", &origin]);
+    let (by_pose, _) = run(&without_goal, "e", &["--goal", "0,0"]);
+    let waypoints = |read: &Value| -> Vec<[f64; 2]> {
+        outputs(read)
+            .iter()
+            .filter(|m| m["topic"] == WAYPOINT)
+            .map(|m| {
+                let p = &m["message"]["pose"]["position"];
+                [p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap()]
+            })
+            .collect()
+    };
+    let (fix, pose) = (waypoints(&by_fix), waypoints(&by_pose));
+    assert_eq!(fix.len(), 40);
+    for (a, b) in fix.iter().zip(&pose) {
+        assert!(
+            (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6,
+            "{a:?} vs {b:?}"
+        );
+    }
+
+    for (args, says) in [
+        (vec!["--goal", "1"], "not two finite numbers"),
+        (vec!["--goal", "1,nan"], "not two finite numbers"),
+        (
+            vec!["--goal", "1,2", "--goal-fix", "40,-79"],
+            "cannot be used with",
+        ),
+        (vec!["--goal-fix", "91,0"], "latitude"),
+    ] {
+        let out = tmp.path().join("refused");
+        let mut all = vec![s(&without_goal), "-o", s(&out)];
+        all.extend(args.iter().copied());
+        let result = replay(&all);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} left an output behind");
+    }
+}
