@@ -291,7 +291,7 @@ pub fn bin(name: &str) -> std::path::PathBuf {
 
 /// A ROS time in nanoseconds.
 pub fn ns(t: &builtin_interfaces::msg::Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+    farsight_msgs::ns_of_time(t)
 }
 
 /// The six real ORFD frames with their CameraInfo, in time order, or `None` (after a SKIP message) without

@@ -34,6 +34,11 @@ pub fn time_of_ns(ns: i64) -> builtin_interfaces::msg::Time {
     }
 }
 
+/// A message stamp as ROS time in nanoseconds (the inverse of [`time_of_ns`]).
+pub fn ns_of_time(t: &builtin_interfaces::msg::Time) -> i64 {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+}
+
 /// A message type that farsight puts on the wire or in a bag: its ROS name and its `.msg` definition.
 pub trait RosMessage:
     ros2_client::Message + Clone + std::fmt::Debug + Send + Sync + 'static
@@ -116,4 +121,19 @@ ros_messages! {
     "std_defs/diagnostic_msgs/" "diagnostic_msgs" "DiagnosticStatus" => diagnostic_msgs::msg::DiagnosticStatus;
     "std_defs/diagnostic_msgs/" "diagnostic_msgs" "DiagnosticArray" => diagnostic_msgs::msg::DiagnosticArray;
     "std_defs/rosgraph_msgs/" "rosgraph_msgs" "Clock" => rosgraph_msgs::msg::Clock;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stamps_and_nanoseconds_convert_both_ways() {
+        // 1.25 s before the epoch is sec −2 and 0.75 s: nanosec stays in 0..10⁹.
+        let before = time_of_ns(-1_250_000_000);
+        assert_eq!((before.sec, before.nanosec), (-2, 750_000_000));
+        for ns in [0, 1, 999_999_999, 1_234_500_000_000, -1_250_000_000] {
+            assert_eq!(ns_of_time(&time_of_ns(ns)), ns);
+        }
+    }
 }

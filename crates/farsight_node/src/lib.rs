@@ -454,10 +454,9 @@ impl<P: NodeParams> Shell<P> {
             futures::pin_mut!(stream);
             while let Some(sample) = stream.next().await {
                 match sample {
-                    Ok((Clock { clock }, _)) => sim_time_ns.store(
-                        i64::from(clock.sec) * 1_000_000_000 + i64::from(clock.nanosec),
-                        Ordering::SeqCst,
-                    ),
+                    Ok((Clock { clock }, _)) => {
+                        sim_time_ns.store(farsight_msgs::ns_of_time(&clock), Ordering::SeqCst)
+                    }
                     Err(e) => report_undecodable(&diagnostics, "/clock", &e),
                 }
             }

@@ -37,7 +37,7 @@ impl Default for LogTopics {
 
 /// Nanoseconds of a ROS time.
 pub fn nanoseconds(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+    farsight_msgs::ns_of_time(t)
 }
 
 /// A planar odometry sample: stamp [ns], position [m] and yaw [rad] in `odom`.

@@ -290,7 +290,7 @@ fn logged(path: &'static str, visual: Visual) -> Logged {
 
 /// The header's stamp in ns; `None` for a zero stamp (a publisher that does not stamp).
 fn stamp_ns(header: &Header) -> Option<i64> {
-    let ns = i64::from(header.stamp.sec) * 1_000_000_000 + i64::from(header.stamp.nanosec);
+    let ns = farsight_msgs::ns_of_time(&header.stamp);
     (ns != 0).then_some(ns)
 }
 

@@ -28,7 +28,7 @@ fn refuse(field: impl Into<String>, problem: impl Into<String>) -> InputError {
 }
 
 pub fn stamp_ns(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+    farsight_msgs::ns_of_time(t)
 }
 
 /// A frame id as tf2 compares them: without a leading slash.

@@ -57,7 +57,7 @@ pub struct Goal {
 }
 
 pub fn stamp_ns(t: &Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+    farsight_msgs::ns_of_time(t)
 }
 
 fn frame(msg: &'static str, header: &Header, expected: &str) -> Result<(), InputError> {

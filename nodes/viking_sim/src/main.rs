@@ -142,8 +142,7 @@ async fn await_answer(
     let Output::Camera(image, _) = frame else {
         return false;
     };
-    let frame_ns =
-        i64::from(image.header.stamp.sec) * 1_000_000_000 + i64::from(image.header.stamp.nanosec);
+    let frame_ns = farsight_msgs::ns_of_time(&image.header.stamp);
     let deadline = tokio::time::Instant::now() + timeout;
     loop {
         let resend = (tokio::time::Instant::now() + RESEND).min(deadline);
